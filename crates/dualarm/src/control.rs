@@ -2,23 +2,34 @@
 //! null-space helpers.
 //!
 //! # Conventions
-//! - Commanded task acceleration (eq. 29, errata applied):
-//!   `a_cmd = vdot_n + D edot + K e + K_f (F_d - F_e)`, `e` as eq. 31 with rotation vectors
-//!   `2 log(q_n conj(q))`, `edot = v_n - v_e`.
+//! - **Physical impedance.** `K`, `D` are what the operator and the environment feel: N/m,
+//!   N m/rad, N s/m, N m s/rad (the paper's teaching 500 N/m and 300 N m/rad, eq. 17's
+//!   `F = K e`, eq. 33-34's `kappa - Sigma` in N/m). The spring-damper wrench
+//!   `f = K e + D edot + K_f (F_d - F_e)` (eq. 29, errata applied; `e` as eq. 31 with rotation
+//!   vectors `2 log(q_n conj(q))`, `edot = v_n - v_e`) acts on the task directly, while the
+//!   nominal acceleration `vdot_n` goes through the task-space inertia. The closed loop is
+//!   `Lambda edd + D edot + K e = K_f (F_e - F_d)` with `Lambda = (J_e H^-1 J_e^T)^-1`, so a
+//!   constant external wrench deflects the task by `K^-1 F` in every direction whatever the
+//!   configuration (tested in the plant). Printing eq. 29 as an acceleration (unit apparent
+//!   inertia) would give the closed-loop stiffness `Lambda K` instead, e.g. four times stiffer
+//!   vertically than commanded for the LWR arms.
+//! - Damping: a fixed matrix `D`, or a damping ratio `zeta` designed on `Lambda` of the current
+//!   configuration ([`Damping::Ratio`]).
 //! - `W_a` (eq. 32 discussion) weights the **rows** of the absolute task: with
-//!   `W = diag(W_a, I_6)`, `J_w = W J_e` and the task equation `J_w qddot = W (a_cmd - Jdot_e qdot)`
-//!   (so the absolute error, its derivative, feed-forward and force terms are all weighted, as
-//!   the paper recommends for numerical stability). `W_a = 0` leaves only the relative task.
+//!   `W = diag(W_a, I_6)` and `J_w = W J_e`, the nominal acceleration enters as
+//!   `J_w qddot = W (vdot_n - Jdot_e qdot)` and the wrench as `J_w^T (f + F_e)`, so the absolute
+//!   spring, damper, force and feed-forward terms are all weighted, as the paper recommends for
+//!   numerical stability. `W_a = 0` leaves only the relative task.
 //! - Eq. 32: `J^+ = H^{-1} J_w^T (J_w H^{-1} J_w^T + lambda I)^{-1}`, `N = I - J^+ J_w`.
-//! - Eq. 28 (errata: `J_e^T F_e`): `rho = H J^+ (W (a_cmd - Jdot_e qdot)) + h + H N xi + J_w^T F_e`,
-//!   `xi = K_n (qdot_0 - qdot)` (eq. 30). It is evaluated in the factored form
-//!   `rho = J_w^T [A^{-1} (u - J_w xi) + F_e] + H xi + h`, `A = J_w H^{-1} J_w^T + lambda I`,
+//! - Eq. 28 (errata: `J_e^T F_e`): `rho = H J^+ W (vdot_n - Jdot_e qdot) + h + H N xi +
+//!   J_w^T (f + F_e)`, `xi = K_n (qdot_0 - qdot)` (eq. 30). It is evaluated in the factored form
+//!   `rho = J_w^T [A^{-1} (u - J_w xi) + f + F_e] + H xi + h`, `A = J_w H^{-1} J_w^T + lambda I`,
 //!   which equals the printed form exactly (`H J^+ = J_w^T A^{-1}`).
 //! - `H` and `h` are those of the whole robot (with a shared torso `H` is not block diagonal).
 //! - `F_e` and `F_d` are extended wrenches the robot exerts on the environment
-//!   ([`crate::force_map`]). With `K_f = I` the closed loop is the impedance
-//!   `edd + D ed + K e = -(F_e - F_d)` of unit apparent inertia: a constant external wrench
-//!   `-F_e` deflects the task by `K^{-1} F` (tested).
+//!   ([`crate::force_map`]). With `K_f = I` and a measured `F_e` the static deflection under
+//!   an external wrench is `K^-1 F` as without measurement (`K_f = I` is "no force feedback";
+//!   `K_f` away from `I` adds it).
 //! - The torques are saturated to the URDF effort limits; the unsaturated torques and the
 //!   saturated joints are reported ([`ControlReport`], [`ControlData`]), never silently.
 
@@ -50,14 +61,26 @@ impl Reference {
     }
 }
 
-/// Gains of eq. 29-32.
+/// The damping `D` of eq. 29.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Damping {
+    /// A fixed 12 x 12 matrix (N s/m, N m s/rad).
+    Fixed(Matrix12),
+    /// A damping ratio `zeta >= 0`, designed each tick on the task-space inertia
+    /// `Lambda = (J_e H^-1 J_e^T + lambda I)^-1` of the current configuration (modal design:
+    /// with `Lambda = L L^T` and `L^-1 K L^-T = Q diag(mu) Q^T`,
+    /// `D = L Q diag(2 zeta sqrt(mu)) Q^T L^T`; critical damping of every mode for `zeta = 1`).
+    Ratio(f64),
+}
+
+/// Gains of eq. 29-32 (physical units, see the module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControlGains {
-    /// Stiffness `K` (12 x 12, blocks of 3 x 3, not necessarily diagonal).
+    /// Stiffness `K` (12 x 12, blocks of 3 x 3, not necessarily diagonal; N/m, N m/rad).
     pub k: Matrix12,
-    /// Damping `D` (12 x 12).
-    pub d: Matrix12,
-    /// Force feedback gain `K_f` (12 x 12).
+    /// Damping `D`.
+    pub damping: Damping,
+    /// Force feedback gain `K_f` (12 x 12, dimensionless).
     pub k_f: Matrix12,
     /// Diagonal of `W_a` (absolute task weights, each >= 0).
     pub w_a: Vector6<f64>,
@@ -68,25 +91,35 @@ pub struct ControlGains {
 }
 
 impl ControlGains {
-    /// Diagonal gains: translational/rotational stiffness `k_p`, `k_o` for both the absolute
-    /// and relative task, critical damping for unit apparent inertia (`D = 2 sqrt(K)`),
-    /// `K_f = I`, `W_a = I`, `lambda = 1e-6`, `K_n = k_n I`.
+    /// Diagonal gains: translational/rotational stiffness `k_p` (N/m), `k_o` (N m/rad) for
+    /// both the absolute and relative task, critical damping (`zeta = 1`), `K_f = I`,
+    /// `W_a = I`, `lambda = 1e-6`, `K_n = k_n I`.
     pub fn diagonal(model: &Model, k_p: f64, k_o: f64, k_n: f64) -> Self {
         let mut k = Matrix12::zeros();
-        let mut d = Matrix12::zeros();
         for i in 0..12 {
-            let v = if (i / 3) % 2 == 0 { k_p } else { k_o };
-            k[(i, i)] = v;
-            d[(i, i)] = 2.0 * v.max(0.0).sqrt();
+            k[(i, i)] = if (i / 3) % 2 == 0 { k_p } else { k_o };
         }
         ControlGains {
             k,
-            d,
+            damping: Damping::Ratio(1.0),
             k_f: Matrix12::identity(),
             w_a: Vector6::repeat(1.0),
             lambda: 1e-6,
             k_n: DVector::from_element(model.nv(), k_n),
         }
+    }
+
+    /// Task stiffness that makes each hand feel `k_p`, `k_o` on its own, as two independent
+    /// Cartesian springs would (the paper's teaching stiffness "of both robot arms"): with
+    /// `p_a = (p1 + p2)/2` and `p_r = R_a^T (p2 - p1)` the spring energy
+    /// `k/2 (|d1|^2 + |d2|^2)` equals `(2k)/2 |d_a|^2 + (k/2)/2 |d_r|^2`, so
+    /// `K_a = 2 k`, `K_r = k / 2` (likewise for the rotations, to first order).
+    pub fn per_arm(model: &Model, k_p: f64, k_o: f64, k_n: f64) -> Self {
+        let mut g = Self::diagonal(model, k_p, k_o, k_n);
+        for i in 0..12 {
+            g.k[(i, i)] *= if i < 6 { 2.0 } else { 0.5 };
+        }
+        g
     }
 }
 
@@ -125,8 +158,10 @@ pub struct ControlData {
     /// Task error `e_e` (eq. 31, rotation vectors) and its rate `v_n - v_e`.
     pub error: Vector12,
     pub error_rate: Vector12,
-    /// Commanded task acceleration `a_cmd` of eq. 29 (before `W_a`).
-    pub acceleration: Vector12,
+    /// Impedance wrench `f = K e + D edot + K_f (F_d - F_e)` of eq. 29 (before `W_a`).
+    pub wrench: Vector12,
+    /// Diagonal of the damping `D` used (from [`Damping`]).
+    pub damping: Vector12,
     /// Null-space joint acceleration `xi` of eq. 30.
     pub xi: DVector<f64>,
     /// Weighted extended Jacobian `J_w = diag(W_a, I) J_e`.
@@ -145,7 +180,8 @@ impl ControlData {
             saturated: vec![false; nv],
             error: Vector12::zeros(),
             error_rate: Vector12::zeros(),
-            acceleration: Vector12::zeros(),
+            wrench: Vector12::zeros(),
+            damping: Vector12::zeros(),
             xi: DVector::zeros(nv),
             j_w: DMatrix::zeros(12, nv),
             chol: DMatrix::zeros(nv, nv),
@@ -166,8 +202,23 @@ fn check_gains(model: &Model, g: &ControlGains) -> Result<(), DualArmError> {
     if g.k.iter().any(|x| !x.is_finite()) {
         return Err(DualArmError::NonFinite("K"));
     }
-    if g.d.iter().any(|x| !x.is_finite()) {
-        return Err(DualArmError::NonFinite("D"));
+    match g.damping {
+        Damping::Fixed(d) if d.iter().any(|x| !x.is_finite()) => {
+            return Err(DualArmError::NonFinite("D"))
+        }
+        Damping::Ratio(z) if !z.is_finite() || z < 0.0 => {
+            return Err(DualArmError::InvalidArgument {
+                what: "damping ratio",
+                reason: format!("must be finite and >= 0, got {z}"),
+            })
+        }
+        Damping::Ratio(_) if (0..12).any(|i| g.k[(i, i)] < 0.0) => {
+            return Err(DualArmError::InvalidArgument {
+                what: "K",
+                reason: "a damping ratio needs a non-negative diagonal of K".into(),
+            })
+        }
+        _ => {}
     }
     if g.k_f.iter().any(|x| !x.is_finite()) {
         return Err(DualArmError::NonFinite("K_f"));
@@ -236,18 +287,6 @@ pub fn control_law(
 
     let c = &data.coop;
     let ctl = &mut data.control;
-    // eq. 31, 29
-    ctl.error = task_error(&input.reference.pose, &c.geometry.pose);
-    ctl.error_rate = input.reference.velocity - c.v_e;
-    ctl.acceleration = input.reference.acceleration
-        + gains.d * ctl.error_rate
-        + gains.k * ctl.error
-        + gains.k_f * (input.f_desired - input.f_measured);
-    let mut u = ctl.acceleration - c.jdq_e;
-    let mut f_w = *input.f_measured;
-    for i in 0..6 {
-        u[i] *= gains.w_a[i];
-    }
     // J_w = W J_e
     ctl.j_w.as_mut_slice().copy_from_slice(c.j_e.as_slice());
     for i in 0..6 {
@@ -256,11 +295,8 @@ pub fn control_law(
             ctl.j_w[(i, j)] *= w;
         }
     }
-    // The force term uses the same weighted Jacobian: J_w^T F_e = J_e^T W F_e.
-    for i in 0..6 {
-        f_w[i] *= gains.w_a[i];
-    }
-    // Z = L^{-1} J_w^T with H = L L^T, so that A = J_w H^{-1} J_w^T + lambda I = Z^T Z + lambda I
+    // Z = L^{-1} J_e^T with H = L L^T: A_0 = J_e H^{-1} J_e^T = Z^T Z, and the weighted
+    // A = J_w H^{-1} J_w^T + lambda I = W A_0 W + lambda I
     ctl.chol
         .as_mut_slice()
         .copy_from_slice(data.mass_matrix.as_slice());
@@ -269,29 +305,71 @@ pub fn control_law(
     }
     for r in 0..12 {
         for j in 0..nv {
-            ctl.col[j] = ctl.j_w[(r, j)];
+            ctl.col[j] = c.j_e[(r, j)];
         }
         forward_substitution(&ctl.chol, &mut ctl.col);
         ctl.y.column_mut(r).copy_from_slice(&ctl.col);
     }
-    let mut a = Matrix12::zeros();
+    let mut a0 = Matrix12::zeros();
     for r in 0..12 {
         let zr = ctl.y.column(r);
         for s in r..12 {
             let acc = zr.dot(&ctl.y.column(s));
-            a[(r, s)] = acc;
-            a[(s, r)] = acc;
+            a0[(r, s)] = acc;
+            a0[(s, r)] = acc;
         }
-        a[(r, r)] += gains.lambda;
     }
+    let weight = |i: usize| if i < 6 { gains.w_a[i] } else { 1.0 };
+    let a = Matrix12::from_fn(|r, s| {
+        weight(r) * weight(s) * a0[(r, s)] + if r == s { gains.lambda } else { 0.0 }
+    });
     let chol_a = nalgebra::Cholesky::new(a).ok_or(DualArmError::NotPositiveDefinite(
         "J_w H^-1 J_w^T + lambda I",
     ))?;
+    // eq. 31, 29 (physical: a wrench)
+    ctl.error = task_error(&input.reference.pose, &c.geometry.pose);
+    ctl.error_rate = input.reference.velocity - c.v_e;
+    let damping_term = match gains.damping {
+        Damping::Fixed(d) => {
+            ctl.damping = d.diagonal();
+            d * ctl.error_rate
+        }
+        Damping::Ratio(zeta) => {
+            // Modal design on the task-space inertia Lambda = A_0^-1 = L L^T (L = R^-T with
+            // A_0 + lambda I = R R^T): in z = L^T e the loop is z'' + L^-1 D L^-T z' + M z = 0
+            // with M = R^T K R = Q diag(mu) Q^T, and D = L Q diag(2 zeta sqrt(mu)) Q^T L^T
+            // damps every mode at the ratio zeta.
+            let r = nalgebra::Cholesky::new(a0 + Matrix12::identity() * gains.lambda.max(1e-9))
+                .ok_or(DualArmError::NotPositiveDefinite("J_e H^-1 J_e^T + lambda I"))?
+                .l();
+            let r_inv = r
+                .solve_lower_triangular(&Matrix12::identity())
+                .ok_or(DualArmError::NotPositiveDefinite("J_e H^-1 J_e^T + lambda I"))?;
+            let k_sym = (gains.k + gains.k.transpose()) * 0.5;
+            let modes = nalgebra::SymmetricEigen::new(r.transpose() * k_sym * r);
+            let rates = modes
+                .eigenvalues
+                .map(|mu| 2.0 * zeta * mu.max(0.0).sqrt());
+            let lq = r_inv.transpose() * modes.eigenvectors;
+            ctl.damping = Vector12::from_fn(|i, _| {
+                (0..12).map(|k| lq[(i, k)].powi(2) * rates[k]).sum()
+            });
+            lq * (rates.component_mul(&(lq.transpose() * ctl.error_rate)))
+        }
+    };
+    ctl.wrench = gains.k * ctl.error
+        + damping_term
+        + gains.k_f * (input.f_desired - input.f_measured);
+    // u = W (vdot_n - Jdot_e qdot)
+    let mut u = input.reference.acceleration - c.jdq_e;
+    for i in 0..6 {
+        u[i] *= gains.w_a[i];
+    }
     // xi = K_n (qdot_0 - qdot)
     for j in 0..nv {
         ctl.xi[j] = gains.k_n[j] * (input.qd0[j] - input.qd[j]);
     }
-    // r = u - J_w xi; y = A^{-1} r
+    // r = u - J_w xi; y = A^{-1} r + f + F_e
     let mut rvec = u;
     for r in 0..12 {
         let mut acc = 0.0;
@@ -300,8 +378,8 @@ pub fn control_law(
         }
         rvec[r] -= acc;
     }
-    let y = chol_a.solve(&rvec) + f_w;
-    // tau = J_w^T (y + F_e) + H xi + h
+    let y = chol_a.solve(&rvec) + ctl.wrench + input.f_measured;
+    // tau = J_w^T y + H xi + h
     for j in 0..nv {
         let mut acc = data.bias[j];
         for r in 0..12 {

@@ -1,6 +1,6 @@
 //! Closed-loop sanity of the control law (eq. 28-32) around the Rust dynamics, integrated by
 //! semi-implicit Euler at 2 kHz: a constant external force at one TCP deflects the task by
-//! `K^{-1} F` (unit apparent inertia, `K_f = I`), and with `W_a = 0` the absolute pose is free
+//! `K^{-1} F` (physical stiffness, `K_f = I`), and with `W_a = 0` the absolute pose is free
 //! while the relative pose is held.
 #![allow(clippy::needless_range_loop)]
 
@@ -59,6 +59,19 @@ impl Sim {
         f_ext: [Vector3<f64>; 2],
         steps: usize,
     ) {
+        self.run_sensed(gains, reference, f_ext, steps, true)
+    }
+
+    /// As [`Sim::run`]; `sensed = false` feeds no wrench measurement to the law (a push above
+    /// the wrist sensors, as the operator's).
+    fn run_sensed(
+        &mut self,
+        gains: &ControlGains,
+        reference: &Reference,
+        f_ext: [Vector3<f64>; 2],
+        steps: usize,
+        sensed: bool,
+    ) {
         let n = self.model.nv();
         let zero = Vector12::zeros();
         let qd0 = vec![0.0; n];
@@ -74,7 +87,11 @@ impl Sim {
                     .copy_from(&(-f_ext[arm]));
             }
             let (a1, a2) = (self.plant.coop.arm_pose[0], self.plant.coop.arm_pose[1]);
-            let f_e = force_map(&a1, &a2, &f_robot);
+            let f_e = if sensed {
+                force_map(&a1, &a2, &f_robot)
+            } else {
+                Vector12::zeros()
+            };
             let tau_ext: DVector<f64> =
                 self.plant.coop.j_tcp.transpose() * DVector::from_column_slice(f_tcp.as_slice());
             let input = ControlInput {
@@ -124,10 +141,6 @@ fn static_deflection_is_f_over_k_in_every_direction() {
             );
             g.k.fixed_view_mut::<3, 3>(0, 0).copy_from(&blk);
             g.k.fixed_view_mut::<3, 3>(6, 6).copy_from(&blk);
-            g.d = g.k.map(|_| 0.0);
-            for i in 0..12 {
-                g.d[(i, i)] = 2.0 * g.k[(i, i)].sqrt();
-            }
         }
         let x0 = sim.coop();
         let reference = Reference::at_rest(x0);
@@ -216,4 +229,42 @@ fn zero_absolute_weight_frees_the_absolute_pose_and_holds_the_relative_one() {
         moved[1] > 3.0 * moved[0],
         "absolute pose drifts freely with W_a = 0: {moved:?}"
     );
+}
+
+#[test]
+fn unsensed_push_deflects_by_f_over_k_along_every_task_axis() {
+    // the operator's push is not measured (K_f = 0, F_e = 0): the stiffness must still be
+    // the commanded one in N/m, not Lambda(q) K (DESIGN section 4 of the project's docs)
+    for (block, dir) in [(0usize, 0usize), (0, 1), (0, 2), (6, 0), (6, 1), (6, 2)] {
+        let mut sim = Sim::new(common::lwr());
+        let mut g = gains(&sim.model);
+        g.k_f = Matrix12::zeros();
+        let x0 = sim.coop();
+        let reference = Reference::at_rest(x0);
+        // absolute push: the same force on both hands (F_a = 2 f); relative: opposite
+        // forces (F_r = R_a^T (f2 - f1)/2 = R_a^T f2)
+        let mut f = Vector3::zeros();
+        f[dir] = 8.0;
+        let forces = if block == 0 { [f, f] } else { [-f, f] };
+        sim.run_sensed(&g, &reference, forces, 6000, false);
+        let x = sim.coop();
+        let defl = -task_error(&reference.pose, &x);
+        let mut f_tcp = Vector12::zeros();
+        f_tcp.fixed_rows_mut::<3>(0).copy_from(&forces[0]);
+        f_tcp.fixed_rows_mut::<3>(6).copy_from(&forces[1]);
+        let fe = force_map(
+            &sim.plant.coop.arm_pose[0],
+            &sim.plant.coop.arm_pose[1],
+            &f_tcp,
+        );
+        let expected = g.k.try_inverse().unwrap() * fe;
+        let d = defl.fixed_rows::<3>(block).into_owned();
+        let e = expected.fixed_rows::<3>(block).into_owned();
+        eprintln!("block {block} dir {dir}: deflection {d:?} expected {e:?}");
+        assert!(
+            (d - e).norm() <= 0.05 * e.norm(),
+            "block {block} dir {dir}: {d:?} vs K^-1 F {e:?}"
+        );
+        assert!(e.norm() > 3e-3);
+    }
 }

@@ -1,4 +1,5 @@
-//! The factored control law equals the printed eq. 28 with an explicit eq. 32 pseudo-inverse
+//! The factored control law equals the printed eq. 28 (eq. 29 as a physical wrench, module docs
+//! of `pbd_dualarm::control`) with an explicit eq. 32 pseudo-inverse
 //! and null-space projector; projector properties; saturation is reported.
 #![allow(clippy::needless_range_loop)]
 
@@ -57,14 +58,35 @@ fn factored_law_equals_printed_eq_28() {
             let jp = damped_pseudo_inverse(&h, &jw, gains.lambda).unwrap();
             let ne = null_space_projector(&h, &jw, gains.lambda).unwrap();
             let e = task_error(&reference.pose, &x);
-            let a_cmd = reference.acceleration
-                + gains.d * (reference.velocity - ve)
-                + gains.k * e
-                + gains.k_f * (fd - fm);
-            let u = DVector::from_column_slice((a_cmd - jdq).as_slice());
+            // eq. 29 as a physical wrench, with the modal damping on
+            // Lambda = (J_e H^-1 J_e^T + lambda I)^-1: D = Lambda^1/2 (2 S) Lambda^1/2 where
+            // S = (Lambda^-1/2 K Lambda^-1/2)^1/2 (symmetric square roots, another factorisation
+            // of the same design)
+            let ji = &je * h.clone().cholesky().unwrap().inverse() * je.transpose();
+            let lam = (ji + DMatrix::identity(12, 12) * gains.lambda)
+                .try_inverse()
+                .unwrap();
+            let sqrtm = |m: &DMatrix<f64>, p: f64| {
+                let e = m.clone().symmetric_eigen();
+                &e.eigenvectors
+                    * DMatrix::from_diagonal(&e.eigenvalues.map(|v| v.powf(p)))
+                    * e.eigenvectors.transpose()
+            };
+            let lh = sqrtm(&lam, 0.5);
+            let lhi = sqrtm(&lam, -0.5);
+            let kd = DMatrix::from_column_slice(12, 12, gains.k.as_slice());
+            let ks = (&kd + kd.transpose()) * 0.5;
+            let dmat = &lh * (sqrtm(&(&lhi * ks * &lhi), 0.5) * 2.0) * &lh;
+            let rate = DVector::from_column_slice((reference.velocity - ve).as_slice());
+            let d_term = Vector12::from_column_slice((dmat * rate).as_slice());
+            let f = gains.k * e
+                + d_term
+                + gains.k_f * (fd - fm)
+                + fm;
+            let u = DVector::from_column_slice((reference.acceleration - jdq).as_slice());
             let xi = DVector::from_fn(n, |j, _| gains.k_n[j] * (qd0[j] - qd[j]));
-            let fmv = DVector::from_column_slice(fm.as_slice());
-            let printed = &h * &jp * (&w * u) + &hb + &h * &ne * &xi + jw.transpose() * (&w * fmv);
+            let fv = DVector::from_column_slice(f.as_slice());
+            let printed = &h * &jp * (&w * u) + &hb + &h * &ne * &xi + jw.transpose() * fv;
             let err = (&printed - &tau).norm() / printed.norm().max(1.0);
             assert!(err < 1e-9, "{}: factored vs printed {err:e}", model.name);
         }

@@ -413,10 +413,11 @@ impl PyModel {
 
     /// The bi-manual impedance control law (eq. 28-32). `reference` is
     /// `(p_a, q_a, p_r, q_r)`; `reference_velocity`, `reference_acceleration`, `f_desired`,
-    /// `f_measured` are (12,); `k`, `d`, `k_f` (12, 12); `w_a` (6,) diagonal; `k_n` (nv,)
-    /// diagonal; `qd0` (nv,). Returns a dict with `tau` (saturated), `tau_raw`, `saturated`
+    /// `f_measured` are (12,); `k`, `d`, `k_f` (12, 12) in physical units (N/m, N s/m; eq. 29
+    /// acts as a wrench); `w_a` (6,) diagonal; `k_n` (nv,) diagonal; `qd0` (nv,);
+    /// `damping_ratio` replaces `d` by `2 zeta sqrt(K_ii Lambda_ii)` when given. Returns a dict with `tau` (saturated), `tau_raw`, `saturated`
     /// (bool per joint), `n_saturated`, `max_effort_ratio`, `error` (12,).
-    #[pyo3(signature = (q, qd, reference, reference_velocity, reference_acceleration, k, d, k_f, w_a, lam, k_n, f_desired, f_measured, qd0))]
+    #[pyo3(signature = (q, qd, reference, reference_velocity, reference_acceleration, k, d, k_f, w_a, lam, k_n, f_desired, f_measured, qd0, damping_ratio=None))]
     #[allow(clippy::too_many_arguments)]
     fn control_law<'py>(
         &mut self,
@@ -435,6 +436,7 @@ impl PyModel {
         f_desired: Arr<'_>,
         f_measured: Arr<'_>,
         qd0: Arr<'_>,
+        damping_ratio: Option<f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let pose = da::CoopPose {
             p_a: vector3("reference p_a", &reference.0)?,
@@ -457,7 +459,10 @@ impl PyModel {
         let kn = slice(&k_n);
         let gains = da::ControlGains {
             k: m12("k", &k)?,
-            d: m12("d", &d)?,
+            damping: match damping_ratio {
+                Some(z) => da::Damping::Ratio(z),
+                None => da::Damping::Fixed(m12("d", &d)?),
+            },
             k_f: m12("k_f", &k_f)?,
             w_a: Vector6::from_column_slice(&wa),
             lambda: lam,

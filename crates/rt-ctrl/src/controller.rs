@@ -920,13 +920,12 @@ impl Controller {
         self.script_time += self.dt;
     }
 
-    /// Sets the translational (`block` 0) or rotational (1) stiffness of both tasks, with
-    /// critical damping for unit apparent inertia.
+    /// Sets the translational (`block` 0) or rotational (1) stiffness of both tasks (the
+    /// damping follows from its ratio).
     fn set_k(&mut self, block: usize, k: f64) {
         for i in 0..12 {
             if (i / 3) % 2 == block {
                 self.gains.k[(i, i)] = k;
-                self.gains.d[(i, i)] = 2.0 * k.max(0.0).sqrt();
             }
         }
     }
