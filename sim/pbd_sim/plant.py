@@ -60,7 +60,7 @@ import numpy as np
 
 from . import ground_truth as gt
 from . import scene
-from .scene import TUBE_A, TUBE_B, SceneParams
+from .scene import FIXTURE, FIXTURE_JOINT, FIXTURE_STIFFNESS_SOFT, TUBE_A, TUBE_B, FixtureParams, SceneParams
 from .wire import GRIPPER_CLOSED, GRIPPER_OPEN, JOINT_NAMES, LAYOUT_VERSION, N_JOINTS, PlantCommand, PlantState
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -133,6 +133,11 @@ class PlantConfig:
     latch_depth_ratio: float = 0.97  #: relative depth at which the latch snaps (within 2 deg)
     robot_collisions: bool = True  #: the URDF's (visual) link geoms collide with the scene
     gravity: bool = True
+    #: spring stiffness [N/m] of the calibration fixture (:class:`~pbd_sim.scene.FixtureParams`),
+    #: ``None`` = no fixture. Documented settings: 2000 (soft, ``scene.FIXTURE_STIFFNESS_SOFT``)
+    #: and 20000 (stiff, ``scene.FIXTURE_STIFFNESS_STIFF``)
+    fixture_stiffness: float | None = FIXTURE_STIFFNESS_SOFT
+    fixture: FixtureParams = dataclasses.field(default_factory=FixtureParams)  #: its geometry
 
 
 @dataclasses.dataclass
@@ -170,6 +175,20 @@ class OperatorProfile:
     def from_json(cls, obj: dict | list) -> OperatorProfile:
         segs = obj["segments"] if isinstance(obj, dict) else obj
         return cls([Segment(**s) for s in segs])
+
+
+@dataclasses.dataclass(frozen=True)
+class FixtureState:
+    """Ground truth of the calibration fixture, see :meth:`Plant.fixture`."""
+
+    displacement: float  #: plate displacement along the slide axis [m] (positive = pushed in)
+    velocity: float  #: [m/s]
+    spring_force: float  #: stiffness * displacement [N]: the force the spring pushes back with
+    stiffness: float  #: configured spring stiffness [N/m]
+    contact_force: float  #: sum of the normal contact forces on the plate now [N]
+
+    def as_dict(self) -> dict:
+        return {k: round(v, 6) for k, v in dataclasses.asdict(self).items()}
 
 
 def urdf_velocity_limits(path: str) -> np.ndarray:
@@ -246,6 +265,9 @@ def build_spec(cfg: PlantConfig) -> mujoco.MjSpec:
     spec.add_equality(name="latch", type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
                       name1=TUBE_A, name2=TUBE_B, active=False, solref=list(cfg.weld_solref),
                       solimp=list(cfg.weld_solimp))
+    if cfg.fixture_stiffness is not None:
+        # added last: the bodies, joints and dofs above keep their ids and addresses
+        scene.add_fixture(spec, p, cfg.fixture, float(cfg.fixture_stiffness))
     return spec
 
 
@@ -277,6 +299,10 @@ class Plant:
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         self.operator = operator or OperatorProfile()
+        #: an operator with ``update(plant) -> (2, 6) array`` (e.g. the teaching operator of
+        #: :mod:`pbd_sim.operator`) is called once per tick, before the wrenches are applied;
+        #: a scripted :class:`OperatorProfile` gives ``wrenches(t)``
+        self._op_update = getattr(self.operator, "update", None)
         m = self.model
         jid = [m.joint(n).id for n in JOINT_NAMES]
         self.qpos_adr = np.array([m.jnt_qposadr[j] for j in jid])
@@ -312,6 +338,11 @@ class Plant:
         self._state_staged = False
         self._xfrc_base_mv = None
         self._fast = self._bind_fast()
+        self.fixture_body = self.fixture_joint = self.fixture_geom = None
+        if self.cfg.fixture_stiffness is not None:
+            self.fixture_body = m.body(FIXTURE).id
+            self.fixture_joint = m.joint(FIXTURE_JOINT).id
+            self.fixture_geom = m.geom(f"{FIXTURE}_geom").id
         self._site_mouth = m.site(f"{TUBE_A}_mouth").id
         self._site_tip = m.site(f"{TUBE_B}_tip").id
         self._site_mouth_v = self.data.site_xpos[self._site_mouth]  # views (rows of site_xpos)
@@ -617,7 +648,12 @@ class Plant:
             c[2][:] = c[1]
         else:
             np.copyto(xf, xb)
-        if self.operator.segments:
+        upd = self._op_update
+        if upd is not None:
+            w = upd(self)
+            xf[self.wrist_body["left"]] += w[0]
+            xf[self.wrist_body["right"]] += w[1]
+        elif self.operator.segments:
             ops = self.operator.wrenches(d.time)
             for a in ARMS:
                 xf[self.wrist_body[a]] += ops[a]
@@ -686,6 +722,27 @@ class Plant:
 
     def seat(self) -> gt.SeatResult:
         return gt.seat_result(self.model, self.data, self.cfg.scene)
+
+    def fixture(self) -> FixtureState | None:
+        """Ground truth of the calibration fixture (``None`` without one): the plate's
+        displacement along the slide axis (positive = pushed in), its spring force and the
+        configured stiffness, plus the normal force the tubes exert on it now."""
+        if self.fixture_joint is None:
+            return None
+        m, d = self.model, self.data
+        j = self.fixture_joint
+        x = float(d.qpos[m.jnt_qposadr[j]])
+        k = float(self.cfg.fixture_stiffness)
+        fc = np.zeros(6)
+        total = 0.0
+        g = self.fixture_geom
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if c.geom1 == g or c.geom2 == g:
+                mujoco.mj_contactForce(m, d, i, fc)
+                total += float(fc[0])
+        return FixtureState(displacement=x, velocity=float(d.qvel[m.jnt_dofadr[j]]), spring_force=k * x,
+                            stiffness=k, contact_force=total)
 
     def gravity_torques(self) -> np.ndarray:
         """Generalised bias forces (gravity + Coriolis) at the actuated joints, from MuJoCo."""

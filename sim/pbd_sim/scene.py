@@ -297,3 +297,88 @@ def parts_spec(p: SceneParams | None = None, a_pos=(0.0, 0.0, 0.3)) -> mujoco.Mj
     add_tube_a(spec.worldbody, p, pos=a_pos, free=False)
     add_tube_b(spec.worldbody, p, pos=(0.0, 0.0, 0.6), quat=(0.0, 1.0, 0.0, 0.0), free=True)
     return spec
+
+
+# --------------------------------------------------------------------------- calibration fixture
+#: name conventions of the calibration fixture (a spring-loaded plate on a slide joint)
+FIXTURE = "fixture_plate"
+FIXTURE_JOINT = "fixture_slide"
+
+
+@dataclasses.dataclass(frozen=True)
+class FixtureParams:
+    """A plate on a slide joint with a linear spring: ground truth for a stiffness estimator.
+
+    The plate sits off to the side of the task (which happens around x 0.45-0.6,
+    y -0.2..0.35, z 0.85-1.05, the pedestal at (0.55, 0.30)), in reach of the right arm holding
+    tube B with B's axis along ``-normal`` (world -y): the right TCP at about
+    ``face_point + (length_b - 0.06 + gap) * normal`` with its x axis along ``-normal`` and z down
+    (checked by IK, ``sim/tests/test_fixture.py``). Pushing B's tip into the face along ``axis``
+    compresses the spring: the plate moves by ``F / k`` along ``axis``.
+
+    The plate only collides with the tubes (collision bits of the scene, not the robot's, and
+    contact exclusions with the world body and the pedestal)."""
+
+    centre: tuple[float, float, float] = (0.55, -0.45, 0.95)  #: plate centre at rest [m], world
+    #: outward face normal (towards the task: the side B's tip comes from)
+    normal: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    half_size: tuple[float, float] = (0.06, 0.06)  #: face half sizes (world x, z) [m]
+    half_thickness: float = 0.005  #: along the normal [m]
+    mass: float = 0.2  #: plate mass [kg]
+    damping_ratio: float = 0.3  #: slide damping = 2 * ratio * sqrt(k m)
+    travel: float = 0.05  #: joint range +- [m] (a backstop; 40 N on 2 kN/m is 20 mm)
+
+    @property
+    def axis(self) -> np.ndarray:
+        """Slide axis = push direction (into the plate, ``-normal``); the joint coordinate is the
+        plate's displacement along it (positive = pushed in)."""
+        return -np.asarray(self.normal, float)
+
+    @property
+    def face_point(self) -> np.ndarray:
+        """Centre of the outward face at rest (where B's tip touches first)."""
+        return np.asarray(self.centre, float) + self.half_thickness * np.asarray(self.normal, float)
+
+
+#: documented stiffness settings of the fixture [N/m] (soft and stiff environment)
+FIXTURE_STIFFNESS_SOFT = 2000.0
+FIXTURE_STIFFNESS_STIFF = 20000.0
+FIXTURE_DEFAULT = FixtureParams()
+
+
+def add_fixture(spec: mujoco.MjSpec, p: SceneParams, f: FixtureParams, stiffness: float) -> None:
+    """Add the spring-loaded plate (body :data:`FIXTURE`, slide joint :data:`FIXTURE_JOINT`)."""
+    if not (math.isfinite(stiffness) and stiffness > 0.0):
+        raise ValueError(f"fixture stiffness must be a positive finite number, got {stiffness!r}")
+    n = np.asarray(f.normal, float)
+    if abs(np.linalg.norm(n) - 1.0) > 1e-9:
+        raise ValueError(f"fixture normal must be a unit vector, got {f.normal}")
+    # plate frame: z along the slide axis (push direction)
+    z = -n
+    x = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = x - (x @ z) * z
+    x /= np.linalg.norm(x)
+    rot = np.column_stack([x, np.cross(z, x), z])
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, rot.flatten())
+    body = spec.worldbody.add_body(name=FIXTURE, pos=list(f.centre), quat=quat.tolist())
+    damping = 2.0 * f.damping_ratio * math.sqrt(stiffness * f.mass)
+    body.add_joint(name=FIXTURE_JOINT, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0.0, 0.0, 1.0],
+                   stiffness=[stiffness, 0.0, 0.0], springref=0.0, damping=[damping, 0.0, 0.0],
+                   range=[-f.travel, f.travel], limited=mujoco.mjtLimited.mjLIMITED_TRUE)
+    kw = _contact_kw(p)
+    # contype 1 / conaffinity 1: the tubes (contype 1) hit it, the robot (contype 2) does not
+    kw["conaffinity"] = SCENE_CONTYPE
+    body.add_geom(name=f"{FIXTURE}_geom", type=mujoco.mjtGeom.mjGEOM_BOX,
+                  size=[f.half_size[0], f.half_size[1], f.half_thickness],
+                  rgba=[0.2, 0.7, 0.3, 1.0], **kw)
+    body.add_site(name=f"{FIXTURE}_face", pos=[0.0, 0.0, -f.half_thickness], size=[0.003, 0.003, 0.003])
+    body.explicitinertial = True
+    body.mass = f.mass
+    body.ipos = [0.0, 0.0, 0.0]
+    i = f.mass / 12.0
+    hx, hy, ht = f.half_size[0], f.half_size[1], f.half_thickness
+    body.inertia = [i * 4 * (hy * hy + ht * ht), i * 4 * (hx * hx + ht * ht), i * 4 * (hx * hx + hy * hy)]
+    # no contacts with the static scene (world body: floor, table) or the pedestal
+    spec.add_exclude(bodyname1="world", bodyname2=FIXTURE)
+    spec.add_exclude(bodyname1=PEDESTAL, bodyname2=FIXTURE)
