@@ -2,6 +2,8 @@
 
     python -m pbd_sim --prefix pbd/run1 --duration 5 [--spin] [--viewer]
                       [--operator profile.json] [--no-grasp] [--timeout 2.0] [--json out.json]
+                      [--teach-plan plan.json --truth-path path.json [--stop-when-done]]
+                      [--fixture-stiffness 2000|20000|none]
 
 Start the controller first or after (the plant waits ``--connect-timeout`` seconds for its
 ports), e.g. ``target/release/pbd-ctrl echo-hold --prefix pbd/run1``. The operator profile is
@@ -9,6 +11,12 @@ JSON: ``{"segments": [{"t0": 0.5, "t1": 1.5, "arm": "left", "wrench": [10, 0, 0,
 "ramp": 0.1}]}`` (world-frame wrench at the wrist link, above the F/T sensor). With
 ``--viewer`` the MuJoCo viewer shows the run and its mouse perturbations (double-click a body,
 Ctrl + right-drag to push) act on the robot together with the scripted operator.
+
+With ``--teach-plan`` and ``--truth-path`` (both, instead of ``--operator``) a simulated teacher
+(:class:`pbd_sim.operator.TeachingOperator`) pushes the wrists along and across the truth path
+following the plan; ``--stop-when-done`` ends the run when the plan is finished. The calibration
+fixture (a spring-loaded plate, :class:`pbd_sim.scene.FixtureParams`) has
+``--fixture-stiffness`` N/m (default 2000; ``none``: no fixture).
 
 Prints one JSON line: lockstep statistics (ticks/s, round-trip p50/p99) and the ground truth
 (insertion, seat, peak contact forces, limit violations).
@@ -23,7 +31,22 @@ import sys
 import numpy as np
 
 from .ipc import PlantEndpoint, run_lockstep
+from .operator import TeachingOperator
 from .plant import OperatorProfile, Plant, PlantConfig, SequenceError
+from .scene import FIXTURE_STIFFNESS_SOFT
+
+
+class OperatorDone(Exception):
+    """The teaching operator finished its plan (``--stop-when-done``)."""
+
+
+def _stiffness(text: str) -> float | None:
+    if text.strip().lower() in ("none", "off", "no"):
+        return None
+    v = float(text)
+    if not (v > 0.0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"fixture stiffness must be positive and finite (or none), got {text}")
+    return v
 
 
 class ViewerHook:
@@ -61,22 +84,49 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--timeout", type=float, default=2.0, help="controller silence that aborts [s]")
     ap.add_argument("--connect-timeout", type=float, default=30.0)
     ap.add_argument("--json", help="also write the summary to this file")
+    ap.add_argument("--teach-plan", help="teaching operator plan JSON (needs --truth-path)")
+    ap.add_argument("--truth-path", help="truth path JSON of the teaching operator (needs --teach-plan)")
+    ap.add_argument("--stop-when-done", action="store_true", help="end the run when the teaching plan is done")
+    ap.add_argument("--fixture-stiffness", type=_stiffness, default=FIXTURE_STIFFNESS_SOFT,
+                    help="calibration fixture spring [N/m] (2000 soft, 20000 stiff) or none")
     a = ap.parse_args(argv)
+    if (a.teach_plan is None) != (a.truth_path is None):
+        ap.error("--teach-plan and --truth-path go together")
+    if a.teach_plan and a.operator:
+        ap.error("--operator and --teach-plan exclude each other")
+    if a.stop_when_done and not a.teach_plan:
+        ap.error("--stop-when-done needs --teach-plan")
 
     operator = None
+    teacher = None
     if a.operator:
         with open(a.operator) as f:
             operator = OperatorProfile.from_json(json.load(f))
-    cfg = PlantConfig(grasped=(False, False) if a.no_grasp else (True, True))
+    if a.teach_plan:
+        try:
+            teacher = operator = TeachingOperator.from_files(a.truth_path, a.teach_plan)
+        except ValueError as e:
+            ap.error(str(e))
+    cfg = PlantConfig(grasped=(False, False) if a.no_grasp else (True, True), fixture_stiffness=a.fixture_stiffness)
     plant = Plant(cfg, operator=operator)
     ep = PlantEndpoint(a.prefix, spin=a.spin)
     hook = ViewerHook(plant) if a.viewer else None
+    if a.stop_when_done:
+        viewer_hook = hook
+
+        def hook(plant, cmd):
+            if viewer_hook is not None:
+                viewer_hook(plant, cmd)
+            if teacher.done:
+                raise OperatorDone()
     ticks = int(round(a.duration / plant.model.opt.timestep))
     error = None
     stats = None
     try:
         ep.wait_for_controller(a.connect_timeout)
         stats = run_lockstep(plant, ep, ticks, timeout=a.timeout, on_tick=hook)
+    except OperatorDone:
+        pass
     except (SequenceError, TimeoutError, KeyboardInterrupt) as e:
         error = f"{type(e).__name__}: {e}"
     finally:
@@ -101,6 +151,10 @@ def main(argv: list[str] | None = None) -> int:
                    "max_torque_ratio": round(plant.limits.max_torque_ratio, 4)},
         "final_q": np.round(plant.q(), 5).tolist(),
     }
+    fx = plant.fixture()
+    summary["fixture"] = None if fx is None else fx.as_dict()
+    if teacher is not None:
+        summary["operator"] = teacher.summary()
     line = json.dumps(summary)
     print(line)
     if a.json:

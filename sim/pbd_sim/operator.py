@@ -374,9 +374,9 @@ class OperatorConfig:
     b_v: float = 150.0  #: along-path velocity gain [N s/m]
     push: float = 12.0  #: along-path feed-forward push at speed 1 [N]
     k_c: float = 2000.0  #: lateral correction stiffness [N/m] (saturates 40 N at 2 cm)
-    d_c: float = 40.0  #: lateral damping [N s/m]
+    d_c: float = 200.0  #: lateral damping [N s/m] (a person's arm: no ringing against a 500 N/m robot)
     k_r: float = 60.0  #: rotational correction stiffness [N m/rad] (saturates 10 N m at ~10 deg)
-    d_r: float = 1.5  #: rotational damping [N m s/rad]
+    d_r: float = 3.0  #: rotational damping [N m s/rad]
     rot_weight: float = 0.05  #: orientation weight of the progress estimate [m/rad]
     window: float = 1.0  #: progress search window around the last estimate [s of progress]
     step_timeout: float = 20.0  #: default per-step timeout [s]

@@ -28,8 +28,8 @@
 //! joint_kd = 30.0
 //! joint_move_time = 2.0         # seconds of the minimum-jerk move to `home`
 //! home = [0.0, ...]             # 15 joint positions (default: the plant's start posture)
-//! k_pos = 1000.0                # Cartesian stiffness (unit apparent inertia, 1/s^2)
-//! k_rot = 600.0
+//! k_pos = 4000.0                # Cartesian task stiffness [N/m] (physical)
+//! k_rot = 150.0                 # [N m/rad]
 //! k_null = 10.0
 //! [payload]                     # loads compensated while the gripper is closed
 //! left_mass = 0.15
@@ -268,10 +268,13 @@ pub struct GainsConfig {
     pub joint_move_time: f64,
     /// Home posture (15 values, wire joint order).
     pub home: Vec<f64>,
-    /// Cartesian translational stiffness (unit apparent inertia) [1/s^2].
+    /// Cartesian translational stiffness of the absolute and relative task [N/m] (physical:
+    /// a static push `F` deflects the task by `F / k_pos`).
     pub k_pos: f64,
-    /// Cartesian rotational stiffness [1/s^2].
+    /// Cartesian rotational stiffness [N m/rad].
     pub k_rot: f64,
+    /// Damping ratio of the Cartesian impedance on the task-space inertia (1 = critical).
+    pub damping_ratio: f64,
     /// Null-space joint damping gain `K_n` [1/s].
     pub k_null: f64,
     /// Null-space posture gain: `qdot_0 = k_posture (q_posture - q)` [1/s].
@@ -288,8 +291,9 @@ impl Default for GainsConfig {
             joint_kd: 30.0,
             joint_move_time: 2.0,
             home: DEFAULT_HOME.to_vec(),
-            k_pos: 1000.0,
-            k_rot: 600.0,
+            k_pos: 4000.0,
+            k_rot: 150.0,
+            damping_ratio: 1.0,
             k_null: 10.0,
             k_posture: 2.0,
             armature: 0.01,
@@ -443,6 +447,7 @@ impl Config {
             ("gains.joint_move_time", g.joint_move_time),
             ("gains.k_pos", g.k_pos),
             ("gains.k_rot", g.k_rot),
+            ("gains.damping_ratio", g.damping_ratio),
             ("gains.k_null", g.k_null),
             ("gains.k_posture", g.k_posture),
             ("gains.armature", g.armature),

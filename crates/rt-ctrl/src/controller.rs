@@ -377,6 +377,7 @@ impl Controller {
         }
         let mut gains =
             ControlGains::diagonal(&model, cfg.gains.k_pos, cfg.gains.k_rot, cfg.gains.k_null);
+        gains.damping = pbd_dualarm::Damping::Ratio(cfg.gains.damping_ratio);
         gains.k_f = pbd_dualarm::Matrix12::zeros();
         let data = Data::new(&model);
         let mut home = [0.0; N_JOINTS];
