@@ -268,7 +268,26 @@ class TruthPath:
         dmin = float(d.min())
         cand = np.flatnonzero(d <= dmin + 1e-4) + lo
         k = int(cand[np.argmin(np.abs(cand - kp))]) if s_prev is not None else int(cand[0])
-        return float(self.t[k])
+        return self._refine(k, p1, p2)
+
+    def _refine(self, k: int, p1, p2) -> float:
+        """Between samples: project both hands' positions (6-D) onto the neighbouring segments."""
+        x = np.concatenate([p1, p2])
+        best_s, best_d = float(self.t[k]), math.inf
+        for a, b in ((k - 1, k), (k, k + 1)):
+            if a < 0 or b >= len(self.t):
+                continue
+            xa = np.concatenate([self.p1[a], self.p2[a]])
+            dx = np.concatenate([self.p1[b], self.p2[b]]) - xa
+            n2 = float(dx @ dx)
+            if n2 < 1e-18:
+                continue
+            u = min(1.0, max(0.0, float((x - xa) @ dx) / n2))
+            r = x - xa - u * dx
+            dist = float(r @ r)
+            if dist < best_d:
+                best_d, best_s = dist, float(self.t[a] + u * (self.t[b] - self.t[a]))
+        return best_s
 
 
 # --------------------------------------------------------------------------- plan
@@ -637,8 +656,8 @@ class TeachingOperator:
                 t_ref, l_ref = self._jam_ref
                 k = self.truth.index(s)
                 if L - l_ref >= cfg.jam_progress or not self.truth.moving[k]:
-                    # progress, or the truth path itself pauses here: no jam
-                    self._jam_ref = (t, L)
+                    # progress beyond the best so far, or the truth path itself pauses here
+                    self._jam_ref = (t, max(L, l_ref))
                 elif t - t_ref >= cfg.jam_window:
                     self.jams += 1
                     rec.jams += 1
