@@ -60,6 +60,9 @@ pub enum LearnError {
         value: f64,
         why: &'static str,
     },
+    /// A setting out of range, with the reason in words.
+    #[error("setting `{name}`: {reason}")]
+    InvalidSetting { name: &'static str, reason: String },
     /// A human model parameter out of range.
     #[error("human model: {0}")]
     BadHumanModel(String),

@@ -25,6 +25,7 @@ pub mod format;
 pub mod human;
 pub mod observe;
 pub mod pipeline;
+pub mod refine;
 pub mod skill;
 pub mod synth;
 

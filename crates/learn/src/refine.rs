@@ -1,0 +1,535 @@
+//! Incremental refinement by kinesthetic guidance (paper section III): the blend of a pushed
+//! trajectory into the nominal one (eq. 19-20, as corrected in `docs/architecture.md`), the
+//! path tangents that turn a push into the speed scale (eq. 18), the speed profile `nu(x)`
+//! (eq. 16), the online environment-stiffness estimator (eq. 25 and the weighted least
+//! squares after it) and the refined skill. The real-time recording lives in `pbd-ctrl`'s
+//! teach mode; everything here is usable offline as well (e.g. on a recording read from an
+//! MCAP log).
+
+use crate::pipeline::dmp_pose;
+use crate::skill::Skill;
+use crate::LearnError;
+use nalgebra::Vector3;
+use pbd_dmp::{BimanualDmp, DmpSettings, PhaseSignal};
+use pbd_dualarm::{absolute_relative_near, arms_from_absolute_relative, CoopPose, Pose};
+use pbd_quat::{rotation_error, Quat};
+
+/// Upper bound of the nominal samples a refinement keeps (`nominal_samples`): 60 s at 100 Hz.
+pub const MAX_SAMPLES: usize = 6000;
+
+/// Eq. 19-20 (corrected) for one arm: `p' = p_n + zeta (p - p_n)`,
+/// `q' = exp(zeta w / 2) q_n` with `w = 2 log(q conj(q_n))`; `zeta = 1` gives the measured pose.
+pub fn blend_arm(nominal: &Pose, measured: &Pose, zeta: f64) -> Pose {
+    let w = rotation_error(&measured.q, &nominal.q);
+    Pose::new(
+        nominal.p + (measured.p - nominal.p) * zeta,
+        Quat::from_rotation_vector(&(w * zeta)) * nominal.q,
+    )
+}
+
+/// The blend of section III for the bi-manual task: each arm's pose (the exact inverse of
+/// eq. 1-4) is blended on its own (eq. 19-20), then the absolute/relative pose is formed again
+/// on the nominal's branch of eq. 5.
+pub fn blend(nominal: &CoopPose, measured: &CoopPose, zeta: f64) -> CoopPose {
+    let (n1, n2) = arms_from_absolute_relative(nominal);
+    let (m1, m2) = arms_from_absolute_relative(measured);
+    let b1 = blend_arm(&n1, &m1, zeta);
+    let b2 = blend_arm(&n2, &m2, zeta);
+    let mut out = absolute_relative_near(&b1, &b2, &nominal.q_a);
+    // keep the stored sign of q_r (the branch convention of the skill file)
+    if out
+        .q_r
+        .to_array()
+        .iter()
+        .zip(nominal.q_r.to_array())
+        .map(|(a, b)| a * b)
+        .sum::<f64>()
+        < 0.0
+    {
+        out.q_r = out.q_r.negated();
+    }
+    out
+}
+
+/// The nominal path sampled on a uniform time grid: what refinement edits and re-encodes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NominalPath {
+    /// Time stamps from 0 (s), uniform.
+    pub times: Vec<f64>,
+    /// Phase of each sample, `x_k = exp(-alpha_x t_k / tau)` (eq. 10).
+    pub phases: Vec<f64>,
+    pub poses: Vec<CoopPose>,
+}
+
+impl NominalPath {
+    /// Samples `dmp` at `rate` Hz from its start to `tau` (at `nu = 1`).
+    pub fn sample(dmp: &BimanualDmp, rate: f64) -> Result<Self, LearnError> {
+        if !(rate.is_finite() && rate > 0.0) {
+            return Err(LearnError::InvalidSetting {
+                name: "rate",
+                reason: format!("must be finite and > 0, got {rate}"),
+            });
+        }
+        let n = (dmp.tau() * rate).round() as usize + 1;
+        if !(3..=MAX_SAMPLES).contains(&n) {
+            return Err(LearnError::InvalidSetting {
+                name: "rate",
+                reason: format!("{n} samples over {:.2} s (3..={MAX_SAMPLES})", dmp.tau()),
+            });
+        }
+        let dt = dmp.tau() / (n - 1) as f64;
+        let mut state = dmp.start_state();
+        let alpha = dmp.settings().alpha_x;
+        let mut path = NominalPath {
+            times: Vec::with_capacity(n),
+            phases: Vec::with_capacity(n),
+            poses: Vec::with_capacity(n),
+        };
+        for k in 0..n {
+            if k > 0 {
+                dmp.step(&mut state, dt, 1.0)?;
+            }
+            let t = k as f64 * dt;
+            path.times.push(t);
+            path.phases.push((-alpha * t / dmp.tau()).exp());
+            path.poses.push(dmp_pose(&state));
+        }
+        Ok(path)
+    }
+
+    /// The sample index nearest to phase `x` (samples are uniform in time).
+    pub fn index_of_phase(&self, x: f64, alpha_x: f64) -> usize {
+        phase_index(x, alpha_x, self.times.len())
+    }
+
+    /// Re-encodes the path into forward and reverse SS-DMPs with `settings` (eq. 6-16).
+    pub fn encode(&self, settings: &DmpSettings) -> Result<BimanualDmp, LearnError> {
+        let samples: Vec<_> = self
+            .poses
+            .iter()
+            .map(|c| {
+                (
+                    (c.p_a.iter().copied().collect::<Vec<f64>>(), c.q_a),
+                    (c.p_r.iter().copied().collect::<Vec<f64>>(), c.q_r),
+                )
+            })
+            .collect();
+        Ok(BimanualDmp::fit(settings.clone(), &self.times, &samples)?)
+    }
+
+    /// Blends the recorded poses (index, pose) into the path (eq. 19-20); returns how many
+    /// samples changed.
+    pub fn blend_in(&mut self, recorded: &[(usize, CoopPose)], zeta: f64) -> usize {
+        let mut n = 0;
+        for (k, pose) in recorded {
+            if let Some(nominal) = self.poses.get_mut(*k) {
+                *nominal = blend(nominal, pose, zeta);
+                n += 1;
+            }
+        }
+        n
+    }
+}
+
+/// Index of phase `x` on `n` samples uniform in time from `x = 1` to `x = exp(-alpha_x)`.
+pub fn phase_index(x: f64, alpha_x: f64, n: usize) -> usize {
+    if n < 2 || !x.is_finite() || x <= 0.0 {
+        return if x >= 1.0 || n < 2 {
+            0
+        } else {
+            n.saturating_sub(1)
+        };
+    }
+    let s = -x.ln() / alpha_x; // t / tau
+    ((s * (n - 1) as f64).round().max(0.0) as usize).min(n - 1)
+}
+
+/// Unit path directions per sample for eq. 18: the positional tangent `t` over `[p_a; p_r]`
+/// and the rotation axis `s` over `[w_a; w_r]` (6-D each, world / absolute frame as the task
+/// velocities). Where the path pauses (t = dp/dx undefined, DESIGN errata on eq. 18) the chord to
+/// the nearest sample at least `min_step` (m, rad) away is used, ahead of the sample, or behind
+/// it at the end of the path: an operator can push through a pause. A path that never moves
+/// that far gets zeros (no push moves it).
+pub fn tangents(poses: &[CoopPose], min_step: [f64; 2]) -> Vec<[f64; 12]> {
+    let n = poses.len();
+    let pos = |c: &CoopPose| [c.p_a.x, c.p_a.y, c.p_a.z, c.p_r.x, c.p_r.y, c.p_r.z];
+    let rot = |a: &CoopPose, b: &CoopPose| {
+        let wa = rotation_error(&b.q_a, &a.q_a);
+        let wr = rotation_error(&b.q_r, &a.q_r);
+        [wa.x, wa.y, wa.z, wr.x, wr.y, wr.z]
+    };
+    let chord = |k: usize, which: usize| -> [f64; 6] {
+        let d = |j: usize| -> [f64; 6] {
+            if which == 0 {
+                let (a, b) = (pos(&poses[k]), pos(&poses[j]));
+                std::array::from_fn(|i| b[i] - a[i])
+            } else {
+                rot(&poses[k], &poses[j])
+            }
+        };
+        let norm = |v: &[f64; 6]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let found = (k + 1..n)
+            .map(|j| d(j))
+            .find(|v| norm(v) >= min_step[which])
+            .or_else(|| {
+                (0..k)
+                    .rev()
+                    .map(|j| d(j).map(|x| -x))
+                    .find(|v| norm(v) >= min_step[which])
+            });
+        match found {
+            Some(v) => {
+                let l = norm(&v);
+                v.map(|x| x / l)
+            }
+            None => [0.0; 6],
+        }
+    };
+    (0..n)
+        .map(|k| {
+            let (t, s) = (chord(k, 0), chord(k, 1));
+            let mut out = [0.0; 12];
+            out[..6].copy_from_slice(&t);
+            out[6..].copy_from_slice(&s);
+            out
+        })
+        .collect()
+}
+
+/// Settings of [`StiffnessEstimator`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorSettings {
+    /// Forgetting factor `alpha_s` in (0, 1]: `w_s(x_i) = alpha_s w_s(x_{i-1})`.
+    pub alpha_s: f64,
+    /// Window length `L` (samples), 1..=[`MAX_WINDOW`].
+    pub window: usize,
+    /// Force magnitude (N) above which contact starts; `p_0` is the position there.
+    pub contact_force: f64,
+    /// Displacements smaller than this (m) carry no stiffness information.
+    pub min_displacement: f64,
+}
+
+/// Upper bound of [`EstimatorSettings::window`].
+pub const MAX_WINDOW: usize = 4096;
+
+impl Default for EstimatorSettings {
+    fn default() -> Self {
+        EstimatorSettings {
+            alpha_s: 0.95,
+            window: 40,
+            contact_force: 2.0,
+            min_displacement: 1e-4,
+        }
+    }
+}
+
+impl EstimatorSettings {
+    pub fn validate(&self) -> Result<(), LearnError> {
+        let bad =
+            |name: &'static str, reason: String| Err(LearnError::InvalidSetting { name, reason });
+        if !(self.alpha_s.is_finite() && self.alpha_s > 0.0 && self.alpha_s <= 1.0) {
+            return bad(
+                "alpha_s",
+                format!("must be in (0, 1], got {}", self.alpha_s),
+            );
+        }
+        if !(1..=MAX_WINDOW).contains(&self.window) {
+            return bad(
+                "window",
+                format!("must be in 1..={MAX_WINDOW}, got {}", self.window),
+            );
+        }
+        if !(self.contact_force.is_finite() && self.contact_force > 0.0) {
+            return bad(
+                "contact_force",
+                format!("must be finite and > 0, got {}", self.contact_force),
+            );
+        }
+        if !(self.min_displacement.is_finite() && self.min_displacement >= 0.0) {
+            return bad(
+                "min_displacement",
+                format!("must be finite and >= 0, got {}", self.min_displacement),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Eq. 25 and the exponentially weighted least squares after it, per axis of one 3-D task
+/// coordinate (absolute or relative position): `F_i = Sigma_i (p_i - p_{0,i})`,
+/// `Sigma_i = (X^T W_s X)^-1 X^T W_s Y` over the last `L` samples with weights `alpha_s^age`.
+/// Contact starts where `|F|` first exceeds `contact_force` (re-armed when it falls below half
+/// of it; before contact `Sigma = 0`); the contact position `p_0` is estimated with `Sigma`
+/// (an intercept in the regression: detecting contact by a force threshold places the onset
+/// past the true contact point, which would bias `Sigma` upwards). Allocation-free after
+/// [`StiffnessEstimator::new`].
+#[derive(Debug, Clone)]
+pub struct StiffnessEstimator {
+    settings: EstimatorSettings,
+    x: Vec<[f64; 3]>,
+    y: Vec<[f64; 3]>,
+    head: usize,
+    len: usize,
+    p0: Option<[f64; 3]>,
+    sigma: [f64; 3],
+}
+
+impl StiffnessEstimator {
+    pub fn new(settings: EstimatorSettings) -> Result<Self, LearnError> {
+        settings.validate()?;
+        Ok(StiffnessEstimator {
+            settings,
+            x: vec![[0.0; 3]; settings.window],
+            y: vec![[0.0; 3]; settings.window],
+            head: 0,
+            len: 0,
+            p0: None,
+            sigma: [0.0; 3],
+        })
+    }
+
+    /// Adds one sample (position `p`, force `f` on the environment) and returns `Sigma`.
+    pub fn update(&mut self, p: &Vector3<f64>, f: &Vector3<f64>) -> [f64; 3] {
+        let fm = f.norm();
+        if self.p0.is_none() && fm >= self.settings.contact_force {
+            self.p0 = Some([p.x, p.y, p.z]);
+            self.len = 0;
+        } else if self.p0.is_some() && fm < 0.5 * self.settings.contact_force {
+            self.p0 = None;
+            self.len = 0;
+            self.sigma = [0.0; 3];
+        }
+        let Some(p0) = self.p0 else {
+            return self.sigma;
+        };
+        let l = self.settings.window;
+        self.x[self.head] = [p.x - p0[0], p.y - p0[1], p.z - p0[2]];
+        self.y[self.head] = [f.x, f.y, f.z];
+        self.head = (self.head + 1) % l;
+        self.len = (self.len + 1).min(l);
+        for i in 0..3 {
+            // weighted affine fit F = Sigma (p - p_onset) + b: the contact position
+            // p_0 = p_onset - b / Sigma is estimated with the stiffness
+            let (mut s0, mut sx, mut sy, mut sxx, mut sxy, mut w) = (0.0, 0.0, 0.0, 0.0, 0.0, 1.0);
+            for age in 0..self.len {
+                let j = (self.head + l - 1 - age) % l;
+                let (x, y) = (self.x[j][i], self.y[j][i]);
+                s0 += w;
+                sx += w * x;
+                sy += w * y;
+                sxx += w * x * x;
+                sxy += w * x * y;
+                w *= self.settings.alpha_s;
+            }
+            let var = sxx - sx * sx / s0;
+            let min = self.settings.min_displacement;
+            // keep the last estimate while the window holds no displacement along this axis
+            if var > min * min {
+                self.sigma[i] = (sxy - sx * sy / s0) / var;
+            }
+        }
+        self.sigma
+    }
+
+    /// The current estimate.
+    pub fn sigma(&self) -> [f64; 3] {
+        self.sigma
+    }
+
+    /// The position where contact was detected (the force threshold), once it started.
+    pub fn contact_onset(&self) -> Option<[f64; 3]> {
+        self.p0
+    }
+}
+
+/// Phase-indexed profiles recorded during teaching: per nominal sample the last value seen when
+/// the phase crossed it (`None`: never reached).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Profiles {
+    /// Speed scale `nu` of the speed-learning pass (eq. 16).
+    pub nu: Vec<Option<f64>>,
+    /// Measured absolute and relative wrench `[F_a, M_a, F_r, M_r]` (eq. 21-24).
+    pub force: Vec<Option<[f64; 12]>>,
+    /// Estimated environment stiffness `[Sigma_a, Sigma_r]` (diagonals, eq. 25).
+    pub stiffness: Vec<Option<[f64; 6]>>,
+}
+
+/// Fits a phase signal to the recorded samples of a profile (eq. 16); `None` when fewer than
+/// two samples were recorded.
+pub fn fit_profile<const D: usize>(
+    settings: &DmpSettings,
+    phases: &[f64],
+    values: &[Option<[f64; D]>],
+) -> Result<Option<PhaseSignal>, LearnError> {
+    let mut x = Vec::new();
+    let mut v = Vec::new();
+    for (p, val) in phases.iter().zip(values) {
+        if let Some(val) = val {
+            x.push(*p);
+            v.extend_from_slice(val);
+        }
+    }
+    if x.len() < 2 {
+        return Ok(None);
+    }
+    // fit on increasing phase (time runs the other way)
+    let idx: Vec<usize> = (0..x.len()).rev().collect();
+    let xs: Vec<f64> = idx.iter().map(|&i| x[i]).collect();
+    let vs: Vec<f64> = idx
+        .iter()
+        .flat_map(|&i| v[i * D..(i + 1) * D].to_vec())
+        .collect();
+    Ok(Some(PhaseSignal::fit(settings, &xs, &vs, D)?))
+}
+
+/// The refined skill: `base` with the re-encoded DMP and the refinement slots filled (nu,
+/// force, stiffness fitted over the recorded phases; cycles).
+pub fn refined_skill(
+    base: &Skill,
+    path: &NominalPath,
+    profiles: &Profiles,
+    cycles: u32,
+) -> Result<Skill, LearnError> {
+    let settings = base.dmp.settings().clone();
+    let mut skill = base.clone();
+    skill.dmp = path.encode(&settings)?;
+    let nu: Vec<Option<[f64; 1]>> = profiles.nu.iter().map(|v| v.map(|v| [v])).collect();
+    let fitted_nu = fit_profile(&settings, &path.phases, &nu)?;
+    skill.refinement.nu = fitted_nu.or(base.refinement.nu.clone());
+    let force = fit_profile(&settings, &path.phases, &profiles.force)?;
+    skill.refinement.force = force.or(base.refinement.force.clone());
+    let stiffness = fit_profile(&settings, &path.phases, &profiles.stiffness)?;
+    skill.refinement.stiffness = stiffness.or(base.refinement.stiffness.clone());
+    skill.refinement.cycles = base.refinement.cycles + cycles;
+    Ok(skill)
+}
+
+/// A position as a `[p_a; p_r]` 6-vector (the order of [`tangents`]).
+pub fn task_position(c: &CoopPose) -> [f64; 6] {
+    [c.p_a.x, c.p_a.y, c.p_a.z, c.p_r.x, c.p_r.y, c.p_r.z]
+}
+
+/// `c` with its position moved by `d` (`[p_a; p_r]`).
+pub fn shifted(c: &CoopPose, d: &[f64; 6]) -> CoopPose {
+    CoopPose {
+        p_a: c.p_a + Vector3::new(d[0], d[1], d[2]),
+        p_r: c.p_r + Vector3::new(d[3], d[4], d[5]),
+        ..*c
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pbd_dualarm::absolute_relative;
+
+    fn pose(x: f64, angle: f64) -> CoopPose {
+        let q1 = Quat::from_axis_angle(&Vector3::z(), angle).unwrap();
+        let q2 = Quat::from_axis_angle(&Vector3::x(), 0.3).unwrap() * q1;
+        absolute_relative(
+            &Pose::new(Vector3::new(x, 0.1, 0.9), q1),
+            &Pose::new(Vector3::new(x, -0.2, 0.95), q2),
+        )
+    }
+
+    #[test]
+    fn blend_is_eq_19_20_per_arm() {
+        let n = pose(0.4, 0.1);
+        let m = pose(0.5, 0.5);
+        // zeta = 0 keeps the nominal, zeta = 1 gives the measured pose
+        let b0 = blend(&n, &m, 0.0);
+        let b1 = blend(&n, &m, 1.0);
+        assert!((b0.p_a - n.p_a).norm() < 1e-12 && (b1.p_a - m.p_a).norm() < 1e-12);
+        assert!(rotation_error(&b1.q_a, &m.q_a).norm() < 1e-9);
+        assert!(rotation_error(&b1.q_r, &m.q_r).norm() < 1e-9);
+        // zeta = 0.8: each arm 80 % of the way, position and angle (closed form)
+        let b = blend(&n, &m, 0.8);
+        let (a1, _) = arms_from_absolute_relative(&b);
+        let (n1, _) = arms_from_absolute_relative(&n);
+        assert!((a1.p.x - (0.4 + 0.8 * 0.1)).abs() < 1e-12);
+        let turned = rotation_error(&a1.q, &n1.q);
+        assert!((turned.z - 0.8 * 0.4).abs() < 1e-9, "{turned:?}");
+        assert!(
+            b.q_r
+                .to_array()
+                .iter()
+                .zip(n.q_r.to_array())
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
+                > 0.0
+        );
+    }
+
+    #[test]
+    fn tangents_bridge_a_pause() {
+        // moves along x, pauses (5 equal samples), moves along y
+        let mut poses = Vec::new();
+        for k in 0..5 {
+            poses.push(pose(0.4 + 0.01 * k as f64, 0.0));
+        }
+        for _ in 0..5 {
+            poses.push(pose(0.44, 0.0));
+        }
+        for k in 1..5 {
+            let mut p = pose(0.44, 0.0);
+            p.p_a.y += 0.01 * k as f64;
+            poses.push(p);
+        }
+        let t = tangents(&poses, [1e-3, 1e-3]);
+        assert!((t[0][0] - 1.0).abs() < 1e-9, "{:?}", t[0]);
+        // inside the pause: the chord to the next sample that moves (along y)
+        assert!((t[6][1] - 1.0).abs() < 1e-9, "{:?}", t[6]);
+        // the last sample: the chord from behind
+        assert!((t[13][1] - 1.0).abs() < 1e-9, "{:?}", t[13]);
+        // no rotation anywhere: s = 0
+        assert!(t.iter().all(|v| v[6..].iter().all(|x| *x == 0.0)));
+    }
+
+    #[test]
+    fn estimator_recovers_a_spring_and_its_contact_point() {
+        let mut e = StiffnessEstimator::new(EstimatorSettings::default()).unwrap();
+        let p0 = Vector3::new(0.5, 0.0, 0.9);
+        let k = Vector3::new(2000.0, 0.0, 20000.0);
+        let mut rng = crate::synth::Rng::new(3);
+        let mut sigma = [0.0; 3];
+        for i in 0..400 {
+            // free motion first, then pressing in along x and z
+            let s = (i as f64 - 100.0).max(0.0) * 2e-5;
+            let p = p0 + Vector3::new(s + 0.002, 0.01 * (i as f64 * 0.05).sin(), 0.5 * s + 1e-4);
+            let pen = (p - p0).map(|v| v.max(0.0));
+            let f = if i < 100 {
+                Vector3::new(0.1, 0.0, 0.0)
+            } else {
+                k.component_mul(&pen) + rng.normal3(0.05)
+            };
+            sigma = e.update(&p, &f);
+        }
+        assert!((sigma[0] - 2000.0).abs() < 0.1 * 2000.0, "{sigma:?}");
+        assert!((sigma[2] - 20000.0).abs() < 0.1 * 20000.0, "{sigma:?}");
+        assert!(sigma[1].abs() < 200.0, "{sigma:?}");
+        // contact started at the first sample above 2 N, not at p0 itself
+        assert!(e.contact_onset().is_some());
+        assert!(StiffnessEstimator::new(EstimatorSettings {
+            window: 0,
+            ..Default::default()
+        })
+        .is_err());
+        assert!(StiffnessEstimator::new(EstimatorSettings {
+            alpha_s: f64::NAN,
+            ..Default::default()
+        })
+        .is_err());
+    }
+
+    #[test]
+    fn phase_index_inverts_the_grid() {
+        let alpha = 4.0;
+        let n = 101;
+        for k in [0usize, 1, 37, 99, 100] {
+            let x = (-alpha * k as f64 / (n - 1) as f64).exp();
+            assert_eq!(phase_index(x, alpha, n), k);
+        }
+        assert_eq!(phase_index(2.0, alpha, n), 0);
+        assert_eq!(phase_index(1e-9, alpha, n), n - 1);
+    }
+}
