@@ -99,7 +99,13 @@ def quat_conj(q: np.ndarray) -> np.ndarray:
 def rotation_error(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``2 log(a conj(b))`` on the shortest path, as an axis-angle vector [rad] (world frame when
     ``a`` and ``b`` are world orientations): the rotation that takes ``b`` to ``a``."""
-    w, x, y, z = quat_mul(a, quat_conj(b)).tolist()
+    aw, ax, ay, az = np.asarray(a, float).tolist()
+    bw, bx, by, bz = np.asarray(b, float).tolist()
+    bx, by, bz = -bx, -by, -bz  # conj(b)
+    w = aw * bw - ax * bx - ay * by - az * bz
+    x = aw * bx + ax * bw + ay * bz - az * by
+    y = aw * by - ax * bz + ay * bw + az * bx
+    z = aw * bz + ax * by - ay * bx + az * bw
     if w < 0.0:
         w, x, y, z = -w, -x, -y, -z
     n = math.sqrt(x * x + y * y + z * z)
@@ -109,8 +115,19 @@ def rotation_error(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.array([x, y, z]) * (ang / n)
 
 
+def _norm(v: np.ndarray) -> float:
+    """Euclidean norm of a short vector (cheaper than np.linalg.norm at this size)."""
+    return math.hypot(*v.tolist())
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ax, ay, az = a.tolist()
+    bx, by, bz = b.tolist()
+    return np.array([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx])
+
+
 def _clip_norm(v: np.ndarray, limit: float) -> np.ndarray:
-    n = float(np.linalg.norm(v))
+    n = _norm(v)
     return v * (limit / n) if n > limit else v
 
 
@@ -238,8 +255,8 @@ class TruthPath:
         a = (s - t[k]) / (t[k + 1] - t[k])
         q1 = (1 - a) * self.q1[k] + a * self.q1[k + 1]
         q2 = (1 - a) * self.q2[k] + a * self.q2[k + 1]
-        return ((1 - a) * self.p1[k] + a * self.p1[k + 1], q1 / np.linalg.norm(q1),
-                (1 - a) * self.p2[k] + a * self.p2[k + 1], q2 / np.linalg.norm(q2))
+        return ((1 - a) * self.p1[k] + a * self.p1[k + 1], q1 / _norm(q1),
+                (1 - a) * self.p2[k] + a * self.p2[k + 1], q2 / _norm(q2))
 
     def length_at(self, s: float) -> float:
         return float(np.interp(s, self.t, self.length))
@@ -687,7 +704,7 @@ class TeachingOperator:
         out = np.zeros((2, 6))
         if kt >= 0:
             vt = (tr.v1[kt], tr.v2[kt])
-            vmax = max(float(np.linalg.norm(vt[0])), float(np.linalg.norm(vt[1])))
+            vmax = max(_norm(vt[0]), _norm(vt[1]))
         else:
             vt, vmax = None, 0.0
         target = tr.pose(s) if correct else None
@@ -697,7 +714,7 @@ class TeachingOperator:
             mom = np.zeros(3)
             tang = None
             if vt is not None and vmax > 0.0:
-                vn = float(np.linalg.norm(vt[i]))
+                vn = _norm(vt[i])
                 if vn > 0.05 * vmax and vn > TruthPath.STILL_SPEED * 0.5:
                     tang = direction * vt[i] / vn
                     along = cfg.b_v * (speed * vn - float(v @ tang)) + ff * speed * vn / vmax
@@ -714,7 +731,7 @@ class TeachingOperator:
             f = _clip_norm(f, cfg.max_force)
             mom = _clip_norm(mom, cfg.max_moment)
             # the wrench acts at the wrist link's COM: same force, moment about the COM
-            mom_com = mom - np.cross(com - p, f)
+            mom_com = mom - _cross(com - p, f)
             out[i, :3] = f
             out[i, 3:] = _clip_norm(mom_com, cfg.max_moment)
         return out
@@ -737,14 +754,15 @@ class TeachingOperator:
             nxt[i, :3] = _clip_norm(cur[i, :3] + df, cfg.max_force)
             nxt[i, 3:] = _clip_norm(cur[i, 3:] + dm, cfg.max_moment)
         self._seg_start = cur
-        self._seg_delta = (nxt - cur) / cfg.every
+        self._seg_delta = (nxt - cur) * (1.0 / cfg.every)
         # the output moves linearly from cur to nxt over the next ticks: its peaks are at the
         # ends (norms are convex) and its rate is constant
+        step = nxt - cur
         for i in range(2):
-            self.peak_force[i] = max(self.peak_force[i], float(np.linalg.norm(nxt[i, :3])))
-            self.peak_moment[i] = max(self.peak_moment[i], float(np.linalg.norm(nxt[i, 3:])))
-            self.max_force_rate[i] = max(self.max_force_rate[i], float(np.linalg.norm(nxt[i, :3] - cur[i, :3])) / self._dt_op)
-            self.max_moment_rate[i] = max(self.max_moment_rate[i], float(np.linalg.norm(nxt[i, 3:] - cur[i, 3:])) / self._dt_op)
+            self.peak_force[i] = max(self.peak_force[i], _norm(nxt[i, :3]))
+            self.peak_moment[i] = max(self.peak_moment[i], _norm(nxt[i, 3:]))
+            self.max_force_rate[i] = max(self.max_force_rate[i], _norm(step[i, :3]) / self._dt_op)
+            self.max_moment_rate[i] = max(self.max_moment_rate[i], _norm(step[i, 3:]) / self._dt_op)
 
     # -------------------------------------------------------------- report
     @property
