@@ -340,26 +340,24 @@ pub fn control_law(
             // with M = R^T K R = Q diag(mu) Q^T, and D = L Q diag(2 zeta sqrt(mu)) Q^T L^T
             // damps every mode at the ratio zeta.
             let r = nalgebra::Cholesky::new(a0 + Matrix12::identity() * gains.lambda.max(1e-9))
-                .ok_or(DualArmError::NotPositiveDefinite("J_e H^-1 J_e^T + lambda I"))?
+                .ok_or(DualArmError::NotPositiveDefinite(
+                    "J_e H^-1 J_e^T + lambda I",
+                ))?
                 .l();
-            let r_inv = r
-                .solve_lower_triangular(&Matrix12::identity())
-                .ok_or(DualArmError::NotPositiveDefinite("J_e H^-1 J_e^T + lambda I"))?;
+            let r_inv = r.solve_lower_triangular(&Matrix12::identity()).ok_or(
+                DualArmError::NotPositiveDefinite("J_e H^-1 J_e^T + lambda I"),
+            )?;
             let k_sym = (gains.k + gains.k.transpose()) * 0.5;
             let modes = nalgebra::SymmetricEigen::new(r.transpose() * k_sym * r);
-            let rates = modes
-                .eigenvalues
-                .map(|mu| 2.0 * zeta * mu.max(0.0).sqrt());
+            let rates = modes.eigenvalues.map(|mu| 2.0 * zeta * mu.max(0.0).sqrt());
             let lq = r_inv.transpose() * modes.eigenvectors;
-            ctl.damping = Vector12::from_fn(|i, _| {
-                (0..12).map(|k| lq[(i, k)].powi(2) * rates[k]).sum()
-            });
+            ctl.damping =
+                Vector12::from_fn(|i, _| (0..12).map(|k| lq[(i, k)].powi(2) * rates[k]).sum());
             lq * (rates.component_mul(&(lq.transpose() * ctl.error_rate)))
         }
     };
-    ctl.wrench = gains.k * ctl.error
-        + damping_term
-        + gains.k_f * (input.f_desired - input.f_measured);
+    ctl.wrench =
+        gains.k * ctl.error + damping_term + gains.k_f * (input.f_desired - input.f_measured);
     // u = W (vdot_n - Jdot_e qdot)
     let mut u = input.reference.acceleration - c.jdq_e;
     for i in 0..6 {

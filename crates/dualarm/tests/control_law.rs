@@ -79,10 +79,7 @@ fn factored_law_equals_printed_eq_28() {
             let dmat = &lh * (sqrtm(&(&lhi * ks * &lhi), 0.5) * 2.0) * &lh;
             let rate = DVector::from_column_slice((reference.velocity - ve).as_slice());
             let d_term = Vector12::from_column_slice((dmat * rate).as_slice());
-            let f = gains.k * e
-                + d_term
-                + gains.k_f * (fd - fm)
-                + fm;
+            let f = gains.k * e + d_term + gains.k_f * (fd - fm) + fm;
             let u = DVector::from_column_slice((reference.acceleration - jdq).as_slice());
             let xi = DVector::from_fn(n, |j, _| gains.k_n[j] * (qd0[j] - qd[j]));
             let fv = DVector::from_column_slice(f.as_slice());
