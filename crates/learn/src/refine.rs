@@ -35,20 +35,8 @@ pub fn blend(nominal: &CoopPose, measured: &CoopPose, zeta: f64) -> CoopPose {
     let (m1, m2) = arms_from_absolute_relative(measured);
     let b1 = blend_arm(&n1, &m1, zeta);
     let b2 = blend_arm(&n2, &m2, zeta);
-    let mut out = absolute_relative_near(&b1, &b2, &nominal.q_a);
-    // keep the stored sign of q_r (the branch convention of the skill file)
-    if out
-        .q_r
-        .to_array()
-        .iter()
-        .zip(nominal.q_r.to_array())
-        .map(|(a, b)| a * b)
-        .sum::<f64>()
-        < 0.0
-    {
-        out.q_r = out.q_r.negated();
-    }
-    out
+    // q_r keeps the sign of its branch, which the inverse of eq. 1-5 needs
+    absolute_relative_near(&b1, &b2, &nominal.q_a)
 }
 
 /// The nominal path sampled on a uniform time grid: what refinement edits and re-encodes.

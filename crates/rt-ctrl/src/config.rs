@@ -96,6 +96,9 @@ pub enum Mode {
     Script,
     /// Bi-manual Cartesian impedance tracking a `BimanualDmp` (`[dmp] path`) played at `nu`.
     Dmp,
+    /// Kinesthetic teaching (section III): the skill of `[teach] skill` under the teaching
+    /// stiffness, driven and deformed by the operator's push (eq. 17-20).
+    Teach,
 }
 
 impl Mode {
@@ -108,6 +111,7 @@ impl Mode {
             "cartesian" => Mode::Cartesian,
             "script" => Mode::Script,
             "dmp" => Mode::Dmp,
+            "teach" => Mode::Teach,
             _ => return None,
         })
     }
@@ -120,6 +124,7 @@ impl Mode {
             Mode::Cartesian => "cartesian",
             Mode::Script => "script",
             Mode::Dmp => "dmp",
+            Mode::Teach => "teach",
         }
     }
     /// Numeric code (logged in the reference channel and `PlantCommand::mode` detail).
@@ -131,6 +136,7 @@ impl Mode {
             Mode::Cartesian => 5,
             Mode::Script => 3,
             Mode::Dmp => 6,
+            Mode::Teach => 7,
         }
     }
 }
@@ -378,6 +384,124 @@ impl Default for DmpConfig {
     }
 }
 
+/// Teach mode (kinesthetic refinement, speed and stiffness learning; section III).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TeachConfig {
+    /// The skill file to refine (`pbd-learn observe` writes one).
+    pub skill: String,
+    /// Where the refined skill is written when the run ends ("" = only on `ctl save-skill`).
+    pub save_path: String,
+    /// Duration of the move from where the robot stands to the start of the path when teach
+    /// mode is first entered [s], 0..=60 (0: none); 0.5 s to settle follow.
+    pub approach_s: f64,
+    /// Teaching stiffness each hand feels on its own [N/m] (paper: 500), mapped to the task as
+    /// `K_a = 2 k`, `K_r = k / 2` (`ControlGains::per_arm`).
+    pub k_pos: f64,
+    /// Rotational teaching stiffness per hand [N m/rad] (paper: 300; default 20, see the docs).
+    pub k_rot: f64,
+    /// Eq. 18 gain on the push along the path tangent [1/N].
+    pub k1: f64,
+    /// Eq. 18 gain on the moment about the path's rotation axis [1/(N m)].
+    pub k2: f64,
+    /// Dead band of `nu` (a push giving less moves nothing).
+    pub dead_band: f64,
+    /// Bound of `|nu|`, in (0, 10].
+    pub nu_max: f64,
+    /// `|nu|` the other way that makes a change of direction (a new cycle), in [0, nu_max].
+    pub turn_nu: f64,
+    /// Time constant of the first-order filter on `nu` [s].
+    pub nu_filter_s: f64,
+    /// Eq. 19-20 blend weight `zeta` in [0, 1] (paper: 0.8).
+    pub zeta: f64,
+    /// Nominal samples per second of nominal time (recording and re-encoding grid), 10..=500.
+    pub sample_rate: f64,
+    /// Chord [m over `[p_a; p_r]`, rad over `[w_a; w_r]`] that defines the path direction of
+    /// eq. 18: the direction to the first nominal sample this far away (so pauses and
+    /// millimetre wiggles of a learned path do not turn it), 1e-6..=0.1.
+    pub tangent_min_step: f64,
+    /// EW-LS forgetting factor `alpha_s` in (0, 1] (eq. 25).
+    pub alpha_s: f64,
+    /// EW-LS window `L` in samples, 1..=4096.
+    pub window: usize,
+    /// Estimator sample every this many ticks (1..=1000).
+    pub decimation: u64,
+    /// Contact starts above this force [N].
+    pub contact_force: f64,
+    /// The wrist F/T sensor frames (left, right) of the URDF.
+    pub sensor_frames: [String; 2],
+}
+
+impl Default for TeachConfig {
+    fn default() -> Self {
+        Self {
+            skill: String::new(),
+            save_path: String::new(),
+            approach_s: 3.0,
+            k_pos: 500.0,
+            k_rot: 20.0,
+            k1: 0.08,
+            k2: 0.02,
+            dead_band: 0.1,
+            nu_max: 2.0,
+            turn_nu: 0.2,
+            nu_filter_s: 0.03,
+            zeta: 0.8,
+            sample_rate: 100.0,
+            tangent_min_step: 0.03,
+            alpha_s: 0.95,
+            window: 40,
+            decimation: 10,
+            contact_force: 2.0,
+            sensor_frames: ["left_ft_sensor".into(), "right_ft_sensor".into()],
+        }
+    }
+}
+
+impl TeachConfig {
+    fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |what: &str, reason: String| {
+            Err(ConfigError::Invalid {
+                what: format!("teach.{what}"),
+                reason,
+            })
+        };
+        for (w, v, lo, hi) in [
+            ("approach_s", self.approach_s, 0.0, 60.0),
+            ("k_pos", self.k_pos, 1.0, 1e5),
+            ("k_rot", self.k_rot, 0.1, 1e4),
+            ("k1", self.k1, 0.0, 10.0),
+            ("k2", self.k2, 0.0, 10.0),
+            ("dead_band", self.dead_band, 0.0, 1.0),
+            ("nu_max", self.nu_max, 1e-3, 10.0),
+            ("turn_nu", self.turn_nu, 0.0, self.nu_max),
+            ("nu_filter_s", self.nu_filter_s, 0.0, 1.0),
+            ("zeta", self.zeta, 0.0, 1.0),
+            ("sample_rate", self.sample_rate, 10.0, 500.0),
+            ("tangent_min_step", self.tangent_min_step, 1e-6, 0.1),
+            ("alpha_s", self.alpha_s, 1e-6, 1.0),
+            ("contact_force", self.contact_force, 1e-3, 1e3),
+        ] {
+            if !(v.is_finite() && v >= lo && v <= hi) {
+                return bad(w, format!("must be in [{lo}, {hi}], got {v}"));
+            }
+        }
+        if !(1..=4096).contains(&self.window) {
+            return bad(
+                "window",
+                format!("must be in 1..=4096, got {}", self.window),
+            );
+        }
+        if !(1..=1000).contains(&self.decimation) {
+            return bad(
+                "decimation",
+                format!("must be in 1..=1000, got {}", self.decimation),
+            );
+        }
+        Ok(())
+    }
+}
+
 /// The whole configuration.
 #[derive(Debug, Clone, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
@@ -403,6 +527,8 @@ pub struct Config {
     pub script: Vec<Segment>,
     /// DMP of mode `dmp`.
     pub dmp: DmpConfig,
+    /// Teach mode.
+    pub teach: TeachConfig,
     /// URDF of the robot model.
     pub urdf: String,
 }
@@ -546,6 +672,13 @@ impl Config {
             return Err(ConfigError::Invalid {
                 what: "dmp.nu".into(),
                 reason: "must be finite".into(),
+            });
+        }
+        self.teach.validate()?;
+        if self.mode == Mode::Teach && self.teach.skill.is_empty() {
+            return Err(ConfigError::Invalid {
+                what: "teach.skill".into(),
+                reason: "mode \"teach\" needs [teach] skill = \"skill.json\"".into(),
             });
         }
         if self.mode == Mode::Dmp && self.dmp.path.is_empty() {

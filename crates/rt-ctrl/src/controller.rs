@@ -12,6 +12,9 @@
 //! - `dmp`: the same law tracking a `pbd_dmp::BimanualDmp` (absolute and relative pose on one
 //!   phase) stepped every tick at speed scale `nu` (negative: backwards, footnote 2's reverse
 //!   DMP); reference velocity from the DMP's scaled velocities, acceleration by difference;
+//! - `teach`: kinesthetic refinement ([`crate::teach`]): the skill of `[teach] skill` under
+//!   the per-arm teaching stiffness, its phase driven by the operator's push (eq. 17-18), the
+//!   path blended and re-encoded at every change of direction (eq. 19-20);
 //! - `script`: the same law tracking the `[[script]]` reference (per-arm TCP targets joined
 //!   by minimum-jerk segments, mapped to the absolute/relative pose of eq. 1-4 with exact task
 //!   velocity and acceleration), gripper and payload switches at segment starts.
@@ -40,6 +43,7 @@ use pbd_quat::{rotation_error, Quat};
 
 use crate::config::{Config, Mode, Segment};
 use crate::logger::{EventKind, ReferenceSample};
+use crate::teach::{Teach, WorkerReport};
 use crate::wire::{mode, PlantCommand, PlantState, GRIPPER_CLOSED, LAYOUT_VERSION, N_JOINTS};
 
 /// The robot model the controller uses when the configuration names none.
@@ -81,6 +85,9 @@ pub enum ControllerError {
     /// The model lacks a joint of the wire contract.
     #[error("robot model has no joint {0:?} (wire joint order)")]
     MissingJoint(&'static str),
+    /// Teach mode could not be set up.
+    #[error(transparent)]
+    Teach(#[from] crate::teach::TeachError),
 }
 
 /// Up to 8 events of one tick, without allocation.
@@ -336,6 +343,8 @@ pub struct Controller {
     dmp_gripper: Vec<GripperStep>,
     dmp_gripper_done: usize,
     v_prev: Vector12,
+    teach: Option<Teach>,
+    teach_gains: ControlGains,
 }
 
 impl Controller {
@@ -399,7 +408,18 @@ impl Controller {
             Some((d, st, steps)) => (Some((d, st)), steps),
             None => (None, Vec::new()),
         };
+        let teach = if cfg.teach.skill.is_empty() {
+            None
+        } else {
+            Some(Teach::new(&cfg.teach, &model)?)
+        };
+        let mut teach_gains =
+            ControlGains::per_arm(&model, cfg.teach.k_pos, cfg.teach.k_rot, cfg.gains.k_null);
+        teach_gains.damping = pbd_dualarm::Damping::Ratio(cfg.gains.damping_ratio);
+        teach_gains.k_f = pbd_dualarm::Matrix12::zeros();
         Ok(Controller {
+            teach,
+            teach_gains,
             dmp,
             dmp_nu: cfg.dmp.nu,
             dmp_gripper,
@@ -476,6 +496,7 @@ impl Controller {
     pub fn set_mode(&mut self, m: Mode, events: &mut Events) -> bool {
         if (m == Mode::Script && self.segments_cfg.is_empty())
             || (m == Mode::Dmp && self.dmp.is_none())
+            || (m == Mode::Teach && self.teach.is_none())
         {
             return false;
         }
@@ -716,6 +737,14 @@ impl Controller {
                 self.dmp_reference(reference);
                 self.cartesian(st, reference)
             }
+            Mode::Teach => {
+                self.teach_reference(reference, events);
+                let ok = self.cartesian(st, reference);
+                if ok {
+                    self.teach_after_law(st, reference, events);
+                }
+                ok
+            }
             Mode::Cartesian | Mode::Script => {
                 if self.mode_ticks == 0 {
                     let _ = cooperative_jacobians(&self.model, &mut self.data, &self.q);
@@ -768,37 +797,109 @@ impl Controller {
             }
             self.dmp_gripper_done += 1;
         }
-        let ((pa, oa), (pr, or)) = state.system();
-        let k = state.speed_over_tau();
-        let pose = CoopPose {
-            p_a: Vector3::new(pa.y[0], pa.y[1], pa.y[2]),
-            q_a: oa.q,
-            p_r: Vector3::new(pr.y[0], pr.y[1], pr.y[2]),
-            q_r: or.q,
-        };
-        let mut v = Vector12::zeros();
-        for i in 0..3 {
-            v[i] = k * pa.z[i];
-            v[3 + i] = k * oa.eta[i];
-            v[6 + i] = k * pr.z[i];
-            v[9 + i] = k * or.eta[i];
-        }
-        let a = if first {
-            Vector12::zeros()
-        } else {
-            (v - self.v_prev) / self.dt
-        };
-        self.v_prev = v;
-        self.reference = Reference {
-            pose,
-            velocity: v,
-            acceleration: a,
-        };
+        self.reference = dmp_state_reference(state, &self.v_prev, self.dt, first);
+        self.v_prev = self.reference.velocity;
+        let pose = self.reference.pose;
         reference.phase = state.phase();
         reference.nu = self.dmp_nu;
         let (a1, a2) = pbd_dualarm::arms_from_absolute_relative(&pose);
         reference.ref_left = a1.p.into();
         reference.ref_right = a2.p.into();
+    }
+
+    /// Teach mode before the law: a finished re-encoding takes over between ticks, then the
+    /// DMP steps at the `nu` inferred last tick.
+    fn teach_reference(&mut self, reference: &mut ReferenceSample, events: &mut Events) {
+        let Some(teach) = self.teach.as_mut() else {
+            return;
+        };
+        if self.mode_ticks == 0 {
+            let _ = cooperative_jacobians(&self.model, &mut self.data, &self.q);
+            teach.enter(self.data.coop.arm_pose, self.dt);
+        }
+        if let Some(ms) = teach.take_update() {
+            events.push(EventKind::DmpHandover, ms);
+        }
+        while let Some(r) = teach.take_report() {
+            match r {
+                WorkerReport::Saved { ok: true, cycles } => {
+                    events.push(EventKind::SkillSaved, cycles as f64)
+                }
+                WorkerReport::Saved { ok: false, .. } => events.push(EventKind::SaveFailed, 0.0),
+                WorkerReport::ReencodeFailed => events.push(EventKind::ReencodeFailed, 0.0),
+            }
+        }
+        self.reference = teach.reference(self.dt);
+        let st = teach.status();
+        reference.phase = st.phase;
+        reference.nu = st.nu;
+        reference.cycle = u64::from(st.cycle);
+    }
+
+    /// Teach mode after the law: the push, the wrenches, the recording (see [`crate::teach`]).
+    fn teach_after_law(
+        &mut self,
+        st: &PlantState,
+        reference: &mut ReferenceSample,
+        events: &mut Events,
+    ) {
+        let Some(teach) = self.teach.as_mut() else {
+            return;
+        };
+        let payload = [0, 1].map(|arm| {
+            let m = if st.gripper_state[arm] == GRIPPER_CLOSED {
+                self.payload_mass[arm]
+            } else {
+                0.0
+            };
+            (m, self.payload_com[arm])
+        });
+        let pose = self.reference.pose;
+        if let Some(cycle) = teach.after_law(
+            &self.data,
+            [&st.wrench_left, &st.wrench_right],
+            payload,
+            &pose,
+            self.dt,
+        ) {
+            events.push(EventKind::TeachTurn, cycle as f64);
+        }
+        let w = &self.data.control.wrench;
+        for i in 0..12 {
+            reference.f_inferred[i] = -w[i];
+        }
+        let (f, sigma) = teach.measured();
+        reference.f_measured = *f;
+        reference.sigma = *sigma;
+    }
+
+    /// Asks teach mode to write the refined skill to `path` (written off the loop; the result
+    /// comes as a `SkillSaved` / `SaveFailed` event). `Err` gives the path back (no teach
+    /// mode, or the worker queue is full) to be freed off the loop.
+    pub fn save_skill(
+        &mut self,
+        path: Box<std::path::PathBuf>,
+    ) -> Result<(), Box<std::path::PathBuf>> {
+        match self.teach.as_mut() {
+            Some(t) => t.save(path),
+            None => Err(path),
+        }
+    }
+
+    /// Ends teach mode after the run (off the loop): writes the refined skill to `path` if
+    /// given and stops the worker. `None` without teach mode.
+    pub fn finish_teach(
+        &mut self,
+        path: Option<std::path::PathBuf>,
+    ) -> Option<Result<u32, String>> {
+        self.teach
+            .take()
+            .map(|t| t.finish(path, std::time::Duration::from_secs(30)))
+    }
+
+    /// Teach-mode counters, if teach mode is set up.
+    pub fn teach_status(&self) -> Option<crate::teach::TeachStatus> {
+        self.teach.as_ref().map(|t| t.status())
     }
 
     fn start_script(&mut self, p1: Pose, p2: Pose) {
@@ -944,14 +1045,15 @@ impl Controller {
             f_measured: &self.zero12,
             qd0: &self.qd0,
         };
-        if control_law(&self.model, &mut self.data, &self.gains, &input).is_err() {
+        let gains = active_gains(self.mode, &self.gains, &self.teach_gains);
+        if control_law(&self.model, &mut self.data, gains, &input).is_err() {
             return false;
         }
         for i in 0..N_JOINTS {
             self.tau[i] = self.data.control.tau_raw[self.perm[i]];
         }
         self.add_payload(st.gripper_state);
-        if self.mode == Mode::Cartesian || self.mode == Mode::Dmp {
+        if matches!(self.mode, Mode::Cartesian | Mode::Dmp | Mode::Teach) {
             let (a, b) = pbd_dualarm::arms_from_absolute_relative(&self.reference.pose);
             reference.ref_left = a.p.into();
             reference.ref_right = b.p.into();
@@ -965,11 +1067,60 @@ impl Controller {
         reference.absolute_orientation = pose.q_a.to_array();
         reference.relative_position = pose.p_r.into();
         reference.relative_orientation = pose.q_r.to_array();
+        let gains = active_gains(self.mode, &self.gains, &self.teach_gains);
         for i in 0..12 {
-            reference.stiffness[i] = self.gains.k[(i, i)];
+            reference.stiffness[i] = gains.k[(i, i)];
         }
-        let w: Vector6<f64> = self.gains.w_a;
+        let w: Vector6<f64> = gains.w_a;
         reference.w_a = w.into();
         true
+    }
+}
+
+/// The reference of a DMP state: pose, velocity `|nu| / tau` times the scaled velocities
+/// (eq. 6-9), acceleration by difference from `v_prev` (zero on the `first` step).
+pub(crate) fn dmp_state_reference(
+    state: &DmpState<BimanualSystem>,
+    v_prev: &Vector12,
+    dt: f64,
+    first: bool,
+) -> Reference {
+    let ((pa, oa), (pr, or)) = state.system();
+    let k = state.speed_over_tau();
+    let pose = CoopPose {
+        p_a: Vector3::new(pa.y[0], pa.y[1], pa.y[2]),
+        q_a: oa.q,
+        p_r: Vector3::new(pr.y[0], pr.y[1], pr.y[2]),
+        q_r: or.q,
+    };
+    let mut v = Vector12::zeros();
+    for i in 0..3 {
+        v[i] = k * pa.z[i];
+        v[3 + i] = k * oa.eta[i];
+        v[6 + i] = k * pr.z[i];
+        v[9 + i] = k * or.eta[i];
+    }
+    let acceleration = if first {
+        Vector12::zeros()
+    } else {
+        (v - v_prev) / dt
+    };
+    Reference {
+        pose,
+        velocity: v,
+        acceleration,
+    }
+}
+
+/// The Cartesian gains of `mode`: the per-arm teaching stiffness in teach mode.
+fn active_gains<'a>(
+    mode: Mode,
+    gains: &'a ControlGains,
+    teach: &'a ControlGains,
+) -> &'a ControlGains {
+    if mode == Mode::Teach {
+        teach
+    } else {
+        gains
     }
 }

@@ -86,6 +86,8 @@ pub struct RunSummary {
     pub realtime: Option<pacing::RealtimeStatus>,
     /// Whether the script finished.
     pub script_done: bool,
+    /// Teach mode: counters at the end, and the refined skill written (`Ok(path)`) or why not.
+    pub teach: Option<(crate::teach::TeachStatus, Option<Result<String, String>>)>,
 }
 
 impl RunSummary {
@@ -96,7 +98,7 @@ impl RunSummary {
             .as_ref()
             .map_or((0, 0), |l| (l.messages, l.dropped));
         format!(
-            "{{\"pbd_ctrl\":{{\"ticks\":{},\"ended_by\":\"{}\",\"faults\":{},\"compute\":{},\"jitter\":{},\"overruns\":{},\"wall_s\":{:.4},\"sim_s\":{:.4},\"realtime_factor\":{:.3},\"tracking_rms_mm\":{:.4},\"tracking_max_mm\":{:.4},\"plant_exit\":{},\"log_messages\":{},\"log_dropped\":{},\"sched_fifo\":{},\"mlockall\":{},\"script_done\":{}}}}}",
+            "{{\"pbd_ctrl\":{{\"ticks\":{},\"ended_by\":\"{}\",\"faults\":{},\"compute\":{},\"jitter\":{},\"overruns\":{},\"wall_s\":{:.4},\"sim_s\":{:.4},\"realtime_factor\":{:.3},\"tracking_rms_mm\":{:.4},\"tracking_max_mm\":{:.4},\"plant_exit\":{},\"log_messages\":{},\"log_dropped\":{},\"sched_fifo\":{},\"mlockall\":{},\"script_done\":{},\"teach\":{}}}}}",
             self.ticks,
             self.ended_by,
             self.faults,
@@ -114,6 +116,22 @@ impl RunSummary {
             self.realtime.as_ref().is_some_and(|r| r.fifo),
             self.realtime.as_ref().is_some_and(|r| r.locked),
             self.script_done,
+            self.teach_json(),
+        )
+    }
+
+    fn teach_json(&self) -> String {
+        let Some((t, saved)) = &self.teach else {
+            return "null".into();
+        };
+        let saved = match saved {
+            None => "null".to_string(),
+            Some(Ok(p)) => serde_json::json!({ "ok": true, "path": p }).to_string(),
+            Some(Err(e)) => serde_json::json!({ "ok": false, "error": e }).to_string(),
+        };
+        format!(
+            "{{\"cycles\":{},\"handovers\":{},\"phase\":{:.6},\"dropped\":{},\"saved\":{saved}}}",
+            t.cycle, t.handovers, t.phase, t.dropped
         )
     }
 }
@@ -560,6 +578,24 @@ pub fn run_loop(
     }
     let _ = status;
     let wall_s = t_start.elapsed().as_secs_f64();
+    // teach mode: the refined skill is written on stop (off the loop, which has ended)
+    let teach = ctrl.teach_status().map(|st| {
+        let path = (!cfg.teach.save_path.is_empty()).then(|| PathBuf::from(&cfg.teach.save_path));
+        let shown = path.as_ref().map(|p| p.display().to_string());
+        let saved = ctrl.finish_teach(path).and_then(|r| match (r, shown) {
+            (Ok(cycles), Some(p)) => {
+                lp.events.push_kind(EventKind::SkillSaved, cycles as f64);
+                Some(Ok(p))
+            }
+            (Err(e), _) => {
+                eprintln!("pbd-ctrl run: teach: {e}");
+                lp.events.push_kind(EventKind::SaveFailed, 0.0);
+                Some(Err(e))
+            }
+            (Ok(_), None) => None,
+        });
+        (st, saved)
+    });
     lp.events.push_kind(EventKind::Stopped, ticks as f64);
     lp.flush_events();
     let plant_exit = match child {
@@ -590,6 +626,7 @@ pub fn run_loop(
         log,
         realtime,
         script_done: ctrl.script_progress().2,
+        teach,
     })
 }
 

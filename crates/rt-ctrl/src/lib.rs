@@ -26,4 +26,5 @@ pub mod pacing;
 pub mod plant;
 pub mod service;
 pub mod stats;
+pub mod teach;
 pub mod wire;

@@ -124,6 +124,15 @@ pub struct ReferenceSample {
     pub stiffness: [f64; 12],
     pub w_a: [f64; 6],
     pub tracking_error: f64,
+    /// Teach mode: refinement cycles so far (eq. 19-20).
+    pub cycle: u64,
+    /// Teach mode: the operator's push inferred from the impedance deviation (eq. 17),
+    /// `[F_a, M_a, F_r, M_r]`.
+    pub f_inferred: [f64; 12],
+    /// Teach mode: the measured absolute/relative wrench, robot on environment (eq. 21-24).
+    pub f_measured: [f64; 12],
+    /// Teach mode: estimated environment stiffness `[Sigma_a, Sigma_r]` (eq. 25) [N/m].
+    pub sigma: [f64; 6],
 }
 
 /// Loop statistics over the last reporting window (microseconds).
@@ -161,11 +170,16 @@ pub enum EventKind {
     PlantLost = 15,
     TorqueSaturated = 20,
     Stopped = 30,
+    TeachTurn = 40,
+    DmpHandover = 41,
+    SkillSaved = 42,
+    SaveFailed = 43,
+    ReencodeFailed = 44,
 }
 
 impl EventKind {
     /// All kinds.
-    pub const ALL: [EventKind; 14] = [
+    pub const ALL: [EventKind; 18] = [
         Self::Started,
         Self::ModeChanged,
         Self::Segment,
@@ -179,7 +193,11 @@ impl EventKind {
         Self::PlantLost,
         Self::TorqueSaturated,
         Self::Stopped,
-        Self::Started,
+        Self::TeachTurn,
+        Self::DmpHandover,
+        Self::SkillSaved,
+        Self::SaveFailed,
+        Self::ReencodeFailed,
     ];
 
     /// The kind with this numeric code.
@@ -204,6 +222,13 @@ impl EventKind {
             Self::PlantLost => "plant lost",
             Self::TorqueSaturated => "torque saturated at the effort limit (value = joint index)",
             Self::Stopped => "controller stopped",
+            Self::TeachTurn => "teach: direction changed, the stretch is blended (value = cycle)",
+            Self::DmpHandover => {
+                "teach: re-encoded DMP took over at the current phase (value = re-encode ms)"
+            }
+            Self::SkillSaved => "teach: refined skill written (value = cycles)",
+            Self::SaveFailed => "teach: the refined skill could not be written",
+            Self::ReencodeFailed => "teach: blending or re-encoding failed, the DMP is kept",
         }
     }
 }
@@ -252,6 +277,10 @@ pub fn reference_layout() -> StructLayout {
             field!(ReferenceSample, stiffness, "f64", 12),
             field!(ReferenceSample, w_a, "f64", 6),
             field!(ReferenceSample, tracking_error, "f64", 1),
+            field!(ReferenceSample, cycle, "u64", 1),
+            field!(ReferenceSample, f_inferred, "f64", 12),
+            field!(ReferenceSample, f_measured, "f64", 12),
+            field!(ReferenceSample, sigma, "f64", 6),
         ],
     }
 }

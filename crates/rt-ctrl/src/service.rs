@@ -37,6 +37,8 @@ pub mod kind {
     pub const LOAD_SCRIPT: u64 = 4;
     /// Stop the daemon (finalises the log, terminates the plant).
     pub const STOP: u64 = 5;
+    /// Teach mode: write the refined skill to `path`.
+    pub const SAVE_SKILL: u64 = 6;
 }
 
 /// A control request.
@@ -75,7 +77,8 @@ impl Default for ControlRequest {
 pub struct ControlResponse {
     /// 1 accepted, 0 rejected.
     pub ok: u64,
-    /// Why rejected: 1 unknown kind, 2 unknown mode, 3 bad gripper, 4 bad file, 5 loop busy.
+    /// Why rejected: 1 unknown kind, 2 unknown mode, 3 bad gripper, 4 bad file, 5 loop busy,
+    /// 6 not available (e.g. no teach mode set up).
     pub error: u64,
     /// Commanded mode code.
     pub mode: u64,
@@ -95,12 +98,19 @@ pub struct ControlResponse {
     pub script_time: f64,
     /// 1 when the script finished.
     pub script_done: u64,
+    /// Teach mode: refinement cycles so far.
+    pub teach_cycle: u64,
+    /// Teach mode: DMP phase.
+    pub teach_phase: f64,
+    /// Teach mode: speed scale `nu`.
+    pub teach_nu: f64,
 }
 
 enum ToLoop {
     SetMode(Mode),
     Gripper([u64; 2]),
     Script(Box<ScriptBuffers>),
+    SaveSkill(Option<Box<std::path::PathBuf>>),
     Stop,
 }
 
@@ -111,6 +121,7 @@ struct Snapshot {
     safe_hold: bool,
     script_time: f64,
     script_done: bool,
+    teach: Option<crate::teach::TeachStatus>,
 }
 
 /// The loop's side of the service (implements [`Commands`]).
@@ -204,6 +215,13 @@ impl Commands for ServiceCommands {
                 }
                 ToLoop::Gripper(g) => ctrl.set_gripper(*g),
                 ToLoop::Script(bufs) => ctrl.swap_script(bufs),
+                ToLoop::SaveSkill(path) => {
+                    if let Some(p) = path.take() {
+                        if let Err(back) = ctrl.save_skill(p) {
+                            *path = Some(back); // freed with the message, off the loop
+                        }
+                    }
+                }
                 ToLoop::Stop => stop = true,
             }
             // hand the message (and the replaced script buffers) back to be freed off the loop
@@ -220,6 +238,7 @@ impl Commands for ServiceCommands {
             safe_hold: ctrl.in_safe_hold(),
             script_time: t,
             script_done: done,
+            teach: ctrl.teach_status(),
         });
         stop
     }
@@ -233,6 +252,7 @@ fn mode_from_code(c: u64) -> Option<Mode> {
         Mode::Cartesian,
         Mode::Script,
         Mode::Dmp,
+        Mode::Teach,
     ]
     .into_iter()
     .find(|m| m.code() == c)
@@ -247,6 +267,20 @@ fn load_script(bytes: &[u8], base: &Config) -> Result<Vec<Segment>, String> {
     }
     let _ = base;
     Ok(std::mem::take(&mut cfg.script))
+}
+
+/// A path the refined skill can be written to (checked by creating the file).
+fn writable_path(bytes: &[u8]) -> Result<std::path::PathBuf, String> {
+    let path = std::str::from_utf8(bytes).map_err(|e| e.to_string())?;
+    if path.is_empty() {
+        return Err("empty path".into());
+    }
+    std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .map_err(|e| format!("{path}: {e}"))?;
+    Ok(path.into())
 }
 
 fn serve(
@@ -337,6 +371,24 @@ fn serve(
                     }
                 }
             }
+            kind::SAVE_SKILL if last.teach.is_none() => {
+                eprintln!("pbd-ctrl control service: save-skill: no teach mode ([teach] skill)");
+                resp.ok = 0;
+                resp.error = 6;
+                None
+            }
+            kind::SAVE_SKILL => {
+                let n = (r.path_len as usize).min(r.path.len());
+                match writable_path(&r.path[..n]) {
+                    Ok(p) => Some(ToLoop::SaveSkill(Some(Box::new(p)))),
+                    Err(e) => {
+                        eprintln!("pbd-ctrl control service: save-skill: {e}");
+                        resp.ok = 0;
+                        resp.error = 4;
+                        None
+                    }
+                }
+            }
             kind::STOP => Some(ToLoop::Stop),
             _ => {
                 resp.ok = 0;
@@ -367,6 +419,11 @@ fn serve(
         resp.tracking_error = st.tracking_error;
         resp.script_time = last.script_time;
         resp.script_done = last.script_done as u64;
+        if let Some(t) = last.teach {
+            resp.teach_cycle = u64::from(t.cycle);
+            resp.teach_phase = t.phase;
+            resp.teach_nu = t.nu;
+        }
         let _ = req.send_copy(resp);
     }
 }
@@ -413,7 +470,7 @@ impl ControlResponse {
     /// JSON object.
     pub fn to_json(&self) -> String {
         format!(
-            "{{\"ok\":{},\"error\":{},\"mode\":{},\"safe_hold\":{},\"ticks\":{},\"seq\":{},\"sim_time\":{:.6},\"faults\":{},\"tracking_error\":{:.6},\"script_time\":{:.4},\"script_done\":{}}}",
+            "{{\"ok\":{},\"error\":{},\"mode\":{},\"safe_hold\":{},\"ticks\":{},\"seq\":{},\"sim_time\":{:.6},\"faults\":{},\"tracking_error\":{:.6},\"script_time\":{:.4},\"script_done\":{},\"teach_cycle\":{},\"teach_phase\":{:.6},\"teach_nu\":{:.4}}}",
             self.ok == 1,
             self.error,
             self.mode,
@@ -424,7 +481,10 @@ impl ControlResponse {
             self.faults,
             self.tracking_error,
             self.script_time,
-            self.script_done == 1
+            self.script_done == 1,
+            self.teach_cycle,
+            self.teach_phase,
+            self.teach_nu
         )
     }
 }

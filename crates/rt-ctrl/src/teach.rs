@@ -1,0 +1,616 @@
+//! Teach mode: incremental refinement by kinesthetic guidance (paper section III) in the
+//! 2 kHz loop.
+//!
+//! The robot tracks the skill's nominal path (its SS-DMP) under the bi-manual impedance law
+//! with the teaching stiffness. The operator pushes the wrists; the loop never measures that
+//! push, it infers it from the impedance deviation (eq. 17): the impedance wrench
+//! `K e + D edot` is what the controller exerts against the push, so the push is its negative.
+//! Its component along the path tangent `t(x)` and rotation axis `s(x)` gives the speed scale
+//! (eq. 18) `nu = k1 F . t + k2 M . s` (6-D over the absolute and relative task, with a
+//! continuous dead band, a bound and a first-order filter); `nu < 0` runs the reversed DMP
+//! (footnote 2). Where the nominal pauses the tangent is the chord to the nearest sample that
+//! moves ([`pbd_learn::refine::tangents`]).
+//!
+//! Each time the phase crosses a nominal sample the actual absolute/relative pose is recorded
+//! for it, with the deflection along `t` and `s` removed (a push along the path moves the
+//! phase, eq. 18; only the push across it deforms the path), together with `nu`, the measured
+//! absolute/relative wrench (eq. 21-24 from both wrist F/T readings, payload weight removed)
+//! and the environment stiffness estimate (eq. 25, [`pbd_learn::refine::StiffnessEstimator`]
+//! on the absolute and relative positions). At every change of direction the stretch recorded
+//! since the previous change is blended into the nominal (eq. 19-20, per arm, `zeta`) and
+//! re-encoded into forward and reverse DMPs by a worker thread; the new DMP replaces the old
+//! one between two ticks and continues from the current DMP state (same phase, pose and
+//! velocity: no jump in the reference), and the old one travels back to the worker to be
+//! freed. The stretch after the last change (the speed pass from start to end) is not
+//! blended; each sample's `nu` is the one of the last sweep over it (eq. 16).
+//!
+//! Everything the loop does here is allocation-free: the queues are `rtrb` rings allocated
+//! up front, and boxes only move through them.
+
+use std::path::PathBuf;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use nalgebra::Vector3;
+use pbd_dmp::{BimanualDmp, BimanualSystem, DmpState};
+use pbd_dualarm::{force_map, CoopPose, Data, Model, Pose, Vector12};
+use pbd_learn::refine::{
+    phase_index, refined_skill, tangents, EstimatorSettings, NominalPath, Profiles,
+    StiffnessEstimator,
+};
+use pbd_learn::Skill;
+use pbd_quat::{rotation_error, Quat};
+
+use crate::config::TeachConfig;
+
+/// The DMP the loop plays and the path directions that go with it.
+pub struct TeachDmp {
+    pub dmp: BimanualDmp,
+    pub tangents: Vec<[f64; 12]>,
+    /// Refinement cycles blended into it.
+    pub cycle: u32,
+    /// Wall time of the blend and re-encoding (ms).
+    pub reencode_ms: f64,
+}
+
+/// One nominal sample crossed by the phase.
+#[derive(Debug, Clone, Copy)]
+pub struct CrossedSample {
+    pub index: u32,
+    /// Actual pose with the deflection along the path removed.
+    pub pose: CoopPose,
+    pub nu: f64,
+    /// Measured `[F_a, M_a, F_r, M_r]` (robot on environment, eq. 21-24).
+    pub force: [f64; 12],
+    /// `[Sigma_a, Sigma_r]` (eq. 25).
+    pub stiffness: [f64; 6],
+}
+
+/// What the loop sends the worker.
+pub enum ToWorker {
+    Sample(CrossedSample),
+    /// The direction changed: blend what was recorded since the previous change (`cycle` is
+    /// the new cycle count).
+    Turn {
+        cycle: u32,
+    },
+    /// A DMP the loop no longer uses (freed off the loop).
+    Retire(Box<TeachDmp>),
+    /// Write the refined skill to this path.
+    Save(Box<PathBuf>),
+}
+
+/// What the worker reports back (besides new DMPs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WorkerReport {
+    /// A save finished: `ok`, and the cycles in the file.
+    Saved { ok: bool, cycles: u32 },
+    /// Blending or re-encoding failed (the loop keeps the current DMP).
+    ReencodeFailed,
+}
+
+/// Counters a caller can read.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TeachStatus {
+    pub cycle: u32,
+    pub phase: f64,
+    pub nu: f64,
+    /// +1 forward, -1 backward, 0 before the first push.
+    pub direction: i8,
+    pub handovers: u32,
+    /// Samples the worker ring could not take (should stay 0).
+    pub dropped: u64,
+}
+
+/// The move from where the robot stands to the start of the path (minimum-jerk per arm),
+/// before the operator takes over.
+#[derive(Debug, Clone, Copy)]
+struct Approach {
+    from: [Pose; 2],
+    to: [Pose; 2],
+    q_a: Quat,
+    tick: u64,
+    ticks: u64,
+}
+
+/// The loop's side of teach mode.
+pub struct Teach {
+    approach: Option<Approach>,
+    cfg: TeachConfig,
+    current: Box<TeachDmp>,
+    state: DmpState<BimanualSystem>,
+    alpha_x: f64,
+    n: usize,
+    nu: f64,
+    direction: i8,
+    cycle: u32,
+    last_index: Option<usize>,
+    estimators: [StiffnessEstimator; 2],
+    sigma: [f64; 6],
+    force: [f64; 12],
+    ticks: u64,
+    v_prev: Vector12,
+    handovers: u32,
+    dropped: u64,
+    sensors: [usize; 2],
+    to_worker: rtrb::Producer<ToWorker>,
+    from_worker: rtrb::Consumer<Box<TeachDmp>>,
+    reports: rtrb::Consumer<WorkerReport>,
+    worker: Option<JoinHandle<()>>,
+}
+
+/// Setting up teach mode failed.
+#[derive(Debug, thiserror::Error)]
+pub enum TeachError {
+    #[error("teach skill {path}: {detail}")]
+    Skill { path: String, detail: String },
+    #[error("teach: {0}")]
+    Setup(String),
+}
+
+/// Capacity of the loop -> worker ring (samples between two turns at most; 60 s at 100 Hz).
+pub const WORKER_RING: usize = 8192;
+
+impl Teach {
+    /// Loads the skill, samples its nominal path, starts the worker. Off the loop.
+    pub fn new(cfg: &TeachConfig, model: &Model) -> Result<Teach, TeachError> {
+        let err = |detail: String| TeachError::Skill {
+            path: cfg.skill.clone(),
+            detail,
+        };
+        let skill =
+            Skill::load(std::path::Path::new(&cfg.skill)).map_err(|e| err(e.to_string()))?;
+        let path =
+            NominalPath::sample(&skill.dmp, cfg.sample_rate).map_err(|e| err(e.to_string()))?;
+        let t = tangents(&path.poses, [cfg.tangent_min_step, cfg.tangent_min_step]);
+        let n = path.poses.len();
+        let est = EstimatorSettings {
+            alpha_s: cfg.alpha_s,
+            window: cfg.window,
+            contact_force: cfg.contact_force,
+            ..EstimatorSettings::default()
+        };
+        let estimators = [
+            StiffnessEstimator::new(est).map_err(|e| TeachError::Setup(e.to_string()))?,
+            StiffnessEstimator::new(est).map_err(|e| TeachError::Setup(e.to_string()))?,
+        ];
+        let sensors = [
+            model
+                .frame_index(&cfg.sensor_frames[0])
+                .map_err(|e| TeachError::Setup(e.to_string()))?,
+            model
+                .frame_index(&cfg.sensor_frames[1])
+                .map_err(|e| TeachError::Setup(e.to_string()))?,
+        ];
+        let current = Box::new(TeachDmp {
+            dmp: skill.dmp.clone(),
+            tangents: t,
+            cycle: 0,
+            reencode_ms: 0.0,
+        });
+        let state = current.dmp.start_state();
+        let alpha_x = current.dmp.settings().alpha_x;
+        let (to_worker, worker_in) = rtrb::RingBuffer::new(WORKER_RING);
+        let (dmp_out, from_worker) = rtrb::RingBuffer::new(8);
+        let (report_out, reports) = rtrb::RingBuffer::new(64);
+        let worker = Worker {
+            skill,
+            path,
+            zeta: cfg.zeta,
+            tangent_min_step: cfg.tangent_min_step,
+            profiles: Profiles {
+                nu: vec![None; n],
+                force: vec![None; n],
+                stiffness: vec![None; n],
+            },
+            pending: Vec::with_capacity(n),
+            cycles: 0,
+        };
+        let handle = std::thread::Builder::new()
+            .name("pbd-teach".into())
+            .spawn(move || worker.run(worker_in, dmp_out, report_out))
+            .map_err(|e| TeachError::Setup(e.to_string()))?;
+        Ok(Teach {
+            approach: None,
+            cfg: cfg.clone(),
+            current,
+            state,
+            alpha_x,
+            n,
+            nu: 0.0,
+            direction: 0,
+            cycle: 0,
+            last_index: None,
+            estimators,
+            sigma: [0.0; 6],
+            force: [0.0; 12],
+            ticks: 0,
+            v_prev: Vector12::zeros(),
+            handovers: 0,
+            dropped: 0,
+            sensors,
+            to_worker,
+            from_worker,
+            reports,
+            worker: Some(handle),
+        })
+    }
+
+    /// Status counters.
+    pub fn status(&self) -> TeachStatus {
+        TeachStatus {
+            cycle: self.cycle,
+            phase: self.state.phase(),
+            nu: self.nu,
+            direction: self.direction,
+            handovers: self.handovers,
+            dropped: self.dropped,
+        }
+    }
+
+    /// The measured extended wrench and the stiffness estimate of the last tick.
+    pub fn measured(&self) -> (&[f64; 12], &[f64; 6]) {
+        (&self.force, &self.sigma)
+    }
+
+    /// Takes a DMP the worker finished, if any (between ticks: continues from the current
+    /// state, so the reference does not jump). Returns the re-encode time (ms) on a hand-over.
+    pub fn take_update(&mut self) -> Option<f64> {
+        let next = self.from_worker.pop().ok()?;
+        let old = std::mem::replace(&mut self.current, next);
+        let ms = self.current.reencode_ms;
+        self.handovers += 1;
+        if let Err(rtrb::PushError::Full(ToWorker::Retire(b))) =
+            self.to_worker.push(ToWorker::Retire(old))
+        {
+            // the ring is full only when the worker is stuck: leaking beats freeing on the loop
+            std::mem::forget(b);
+            self.dropped += 1;
+        }
+        Some(ms)
+    }
+
+    /// A report of the worker, if any.
+    pub fn take_report(&mut self) -> Option<WorkerReport> {
+        self.reports.pop().ok()
+    }
+
+    /// Entering teach mode with the arms at `arms`: the first entry moves to the start of the
+    /// path over `[teach] approach_s` (then 0.5 s to settle) before the operator takes over;
+    /// a re-entry (after a safe hold) continues at the current phase.
+    pub fn enter(&mut self, arms: [Pose; 2], dt: f64) {
+        if self.ticks > 0 || self.cfg.approach_s <= 0.0 {
+            return;
+        }
+        let start =
+            crate::controller::dmp_state_reference(&self.state, &self.v_prev, dt, true).pose;
+        let (t1, t2) = pbd_dualarm::arms_from_absolute_relative(&start);
+        self.approach = Some(Approach {
+            from: arms,
+            to: [t1, t2],
+            q_a: start.q_a,
+            tick: 0,
+            ticks: ((self.cfg.approach_s + 0.5) / dt).round() as u64,
+        });
+    }
+
+    /// Still moving to the start of the path.
+    pub fn approaching(&self) -> bool {
+        self.approach.is_some()
+    }
+
+    /// Steps the DMP at the speed computed last tick and returns the reference (pose,
+    /// velocity, acceleration by difference).
+    pub fn reference(&mut self, dt: f64) -> pbd_dualarm::Reference {
+        if let Some(a) = self.approach.as_mut() {
+            let u = (a.tick as f64 * dt / self.cfg.approach_s).min(1.0);
+            let s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+            let arm = |i: usize| {
+                let w = rotation_error(&a.to[i].q, &a.from[i].q);
+                Pose::new(
+                    a.from[i].p + (a.to[i].p - a.from[i].p) * s,
+                    Quat::from_rotation_vector(&(w * s)) * a.from[i].q,
+                )
+            };
+            let pose = pbd_dualarm::absolute_relative_near(&arm(0), &arm(1), &a.q_a);
+            a.tick += 1;
+            if a.tick >= a.ticks {
+                self.approach = None;
+            }
+            return pbd_dualarm::Reference::at_rest(pose);
+        }
+        let x_end = self.current.dmp.final_phase();
+        let phase = self.state.phase();
+        // stop at both ends of the path
+        let nu = if (phase <= x_end && self.nu > 0.0) || (phase >= 1.0 && self.nu < 0.0) {
+            0.0
+        } else {
+            self.nu
+        };
+        let _ = self.current.dmp.step(&mut self.state, dt, nu);
+        let r =
+            crate::controller::dmp_state_reference(&self.state, &self.v_prev, dt, self.ticks == 0);
+        self.v_prev = r.velocity;
+        self.ticks += 1;
+        r
+    }
+
+    /// After the control law: infers the push (eq. 17-18) for the next tick's `nu`, maps the
+    /// wrist wrenches (eq. 21-24), updates the stiffness estimate (eq. 25), records crossed
+    /// samples and turns. Returns `Some(cycle)` when the direction changed this tick.
+    pub fn after_law(
+        &mut self,
+        data: &Data,
+        wrench_sensor: [&[f64; 6]; 2],
+        payload: [(f64, Vector3<f64>); 2],
+        reference: &CoopPose,
+        dt: f64,
+    ) -> Option<u32> {
+        if self.approach.is_some() {
+            return None;
+        }
+        let k = phase_index(self.state.phase(), self.alpha_x, self.n);
+        let dir = self.current.tangents[k];
+        // eq. 17: the push is minus the impedance wrench K e + D edot
+        let w = &data.control.wrench;
+        let mut along = 0.0;
+        let mut turn = 0.0;
+        for i in 0..3 {
+            along -= w[i] * dir[i] + w[6 + i] * dir[3 + i];
+            turn -= w[3 + i] * dir[6 + i] + w[9 + i] * dir[9 + i];
+        }
+        // eq. 18 with a continuous dead band, a bound and a first-order filter
+        let raw = self.cfg.k1 * along + self.cfg.k2 * turn;
+        let db = self.cfg.dead_band;
+        let shaped = (raw.abs() - db)
+            .max(0.0)
+            .copysign(raw)
+            .clamp(-self.cfg.nu_max, self.cfg.nu_max);
+        let a = (dt / self.cfg.nu_filter_s.max(dt)).min(1.0);
+        self.nu += a * (shaped - self.nu);
+        if self.nu.abs() < 1e-3 {
+            self.nu = if shaped == 0.0 { 0.0 } else { self.nu };
+        }
+        let mut turned = None;
+        // a change of direction needs |nu| above `turn_nu` the other way (hysteresis: a push
+        // hovering around the dead band is not a new cycle)
+        let d = if self.nu > self.cfg.turn_nu {
+            1
+        } else if self.nu < -self.cfg.turn_nu {
+            -1
+        } else {
+            0
+        };
+        if d != 0 && d != self.direction {
+            if self.direction != 0 {
+                self.cycle += 1;
+                turned = Some(self.cycle);
+                if self
+                    .to_worker
+                    .push(ToWorker::Turn { cycle: self.cycle })
+                    .is_err()
+                {
+                    self.dropped += 1;
+                }
+            }
+            self.direction = d;
+        }
+        // eq. 21-24: robot-on-environment wrenches at the TCPs, world axes
+        let mut f_tcp = Vector12::zeros();
+        let [a1, a2] = data.coop.arm_pose;
+        for arm in 0..2 {
+            let s = pbd_dualarm::frame_pose(data, self.sensors[arm]);
+            let ws = wrench_sensor[arm];
+            let f_s = s.q.rotate(&Vector3::new(ws[0], ws[1], ws[2]));
+            let m_s = s.q.rotate(&Vector3::new(ws[3], ws[4], ws[5]));
+            let tcp = if arm == 0 { a1 } else { a2 };
+            let (m, com) = payload[arm];
+            let g = Vector3::new(0.0, 0.0, -9.81 * m);
+            let r = tcp.q.rotate(&com);
+            let f = g - f_s;
+            let mom = r.cross(&g) - (m_s + (s.p - tcp.p).cross(&f_s));
+            f_tcp.fixed_rows_mut::<3>(6 * arm).copy_from(&f);
+            f_tcp.fixed_rows_mut::<3>(6 * arm + 3).copy_from(&mom);
+        }
+        let f_e = force_map(&a1, &a2, &f_tcp);
+        for i in 0..12 {
+            self.force[i] = f_e[i];
+        }
+        let actual = data.coop.geometry.pose;
+        if self.ticks % self.cfg.decimation.max(1) == 0 {
+            let sa = self.estimators[0].update(&actual.p_a, &Vector3::new(f_e[0], f_e[1], f_e[2]));
+            let sr = self.estimators[1].update(&actual.p_r, &Vector3::new(f_e[6], f_e[7], f_e[8]));
+            self.sigma = [sa[0], sa[1], sa[2], sr[0], sr[1], sr[2]];
+        }
+        // record the samples the phase crossed since the last tick
+        let from = self.last_index.unwrap_or(k);
+        if self.last_index != Some(k) {
+            let pose = without_along_path(&actual, reference, &dir);
+            let (lo, hi) = if from <= k { (from, k) } else { (k, from) };
+            for index in lo..=hi {
+                if self.last_index == Some(index) {
+                    continue;
+                }
+                let sample = CrossedSample {
+                    index: index as u32,
+                    pose,
+                    nu: self.nu,
+                    force: self.force,
+                    stiffness: self.sigma,
+                };
+                if self.to_worker.push(ToWorker::Sample(sample)).is_err() {
+                    self.dropped += 1;
+                }
+            }
+            self.last_index = Some(k);
+        }
+        turned
+    }
+
+    /// Asks the worker to write the refined skill to `path` (off the loop). `false` when the
+    /// queue is full (the path comes back to be freed by the caller).
+    pub fn save(&mut self, path: Box<PathBuf>) -> Result<(), Box<PathBuf>> {
+        match self.to_worker.push(ToWorker::Save(path)) {
+            Ok(()) => Ok(()),
+            Err(rtrb::PushError::Full(ToWorker::Save(p))) => Err(p),
+            Err(_) => unreachable!("pushed a Save"),
+        }
+    }
+
+    /// Writes the refined skill to `path` and waits for the worker (at the end of a run, off
+    /// the loop). `Ok(cycles)` on success.
+    pub fn finish(mut self, path: Option<PathBuf>, timeout: Duration) -> Result<u32, String> {
+        let t0 = Instant::now();
+        let mut result = Ok(self.cycle);
+        if let Some(p) = path {
+            while self
+                .to_worker
+                .push(ToWorker::Save(Box::new(p.clone())))
+                .is_err()
+            {
+                if t0.elapsed() > timeout {
+                    return Err("teach worker busy".into());
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            result = loop {
+                if let Ok(r) = self.reports.pop() {
+                    if let WorkerReport::Saved { ok, cycles } = r {
+                        break if ok {
+                            Ok(cycles)
+                        } else {
+                            Err(format!("could not write {}", p.display()))
+                        };
+                    }
+                }
+                if t0.elapsed() > timeout {
+                    break Err(format!("saving {} timed out", p.display()));
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            };
+        }
+        self.stop_worker();
+        result
+    }
+
+    fn stop_worker(&mut self) {
+        if let Some(h) = self.worker.take() {
+            // dropping the producer ends the worker once it has drained the ring
+            let (dummy, _) = rtrb::RingBuffer::new(1);
+            drop(std::mem::replace(&mut self.to_worker, dummy));
+            let _ = h.join();
+        }
+    }
+}
+
+impl Drop for Teach {
+    fn drop(&mut self) {
+        self.stop_worker();
+    }
+}
+
+/// `actual` with its deviation from `reference` along the path directions removed: position
+/// along the 6-D tangent `t`, rotation along the 6-D axis `s` (both from `dir`).
+fn without_along_path(actual: &CoopPose, reference: &CoopPose, dir: &[f64; 12]) -> CoopPose {
+    let mut d = [0.0; 6];
+    let dp = [actual.p_a - reference.p_a, actual.p_r - reference.p_r];
+    let dw = [
+        rotation_error(&actual.q_a, &reference.q_a),
+        rotation_error(&actual.q_r, &reference.q_r),
+    ];
+    for i in 0..3 {
+        d[i] = dp[0][i];
+        d[3 + i] = dp[1][i];
+    }
+    let mut r = [0.0; 6];
+    for i in 0..3 {
+        r[i] = dw[0][i];
+        r[3 + i] = dw[1][i];
+    }
+    let project = |v: &mut [f64; 6], u: &[f64]| {
+        let along: f64 = v.iter().zip(u).map(|(a, b)| a * b).sum();
+        for (x, ui) in v.iter_mut().zip(u) {
+            *x -= along * ui;
+        }
+    };
+    project(&mut d, &dir[..6]);
+    project(&mut r, &dir[6..]);
+    CoopPose {
+        p_a: reference.p_a + Vector3::new(d[0], d[1], d[2]),
+        q_a: Quat::from_rotation_vector(&Vector3::new(r[0], r[1], r[2])) * reference.q_a,
+        p_r: reference.p_r + Vector3::new(d[3], d[4], d[5]),
+        q_r: Quat::from_rotation_vector(&Vector3::new(r[3], r[4], r[5])) * reference.q_r,
+    }
+}
+
+/// The worker: owns the nominal path and the skill, blends and re-encodes, saves.
+struct Worker {
+    skill: Skill,
+    path: NominalPath,
+    zeta: f64,
+    tangent_min_step: f64,
+    profiles: Profiles,
+    /// Samples recorded since the last turn.
+    pending: Vec<(usize, CoopPose)>,
+    cycles: u32,
+}
+
+impl Worker {
+    fn run(
+        mut self,
+        mut input: rtrb::Consumer<ToWorker>,
+        mut dmps: rtrb::Producer<Box<TeachDmp>>,
+        mut reports: rtrb::Producer<WorkerReport>,
+    ) {
+        loop {
+            match input.pop() {
+                Ok(ToWorker::Sample(s)) => {
+                    let k = s.index as usize;
+                    if k < self.path.poses.len() {
+                        self.pending.push((k, s.pose));
+                        self.profiles.nu[k] = Some(s.nu);
+                        self.profiles.force[k] = Some(s.force);
+                        self.profiles.stiffness[k] = Some(s.stiffness);
+                    }
+                }
+                Ok(ToWorker::Turn { cycle }) => {
+                    let t0 = Instant::now();
+                    self.path.blend_in(&self.pending, self.zeta);
+                    self.pending.clear();
+                    self.cycles = cycle;
+                    match self.path.encode(self.skill.dmp.settings()) {
+                        Ok(dmp) => {
+                            let t = tangents(&self.path.poses, [self.tangent_min_step; 2]);
+                            let next = Box::new(TeachDmp {
+                                dmp,
+                                tangents: t,
+                                cycle,
+                                reencode_ms: t0.elapsed().as_secs_f64() * 1e3,
+                            });
+                            let _ = dmps.push(next);
+                        }
+                        Err(_) => {
+                            let _ = reports.push(WorkerReport::ReencodeFailed);
+                        }
+                    }
+                }
+                Ok(ToWorker::Retire(b)) => drop(b),
+                Ok(ToWorker::Save(p)) => {
+                    let ok = refined_skill(&self.skill, &self.path, &self.profiles, self.cycles)
+                        .and_then(|s| s.save(&p))
+                        .is_ok();
+                    let _ = reports.push(WorkerReport::Saved {
+                        ok,
+                        cycles: self.cycles,
+                    });
+                }
+                Err(_) => {
+                    if input.is_abandoned() {
+                        return;
+                    }
+                    std::thread::sleep(Duration::from_millis(1));
+                }
+            }
+        }
+    }
+}
