@@ -414,6 +414,10 @@ pub struct TeachConfig {
     pub nu_filter_s: f64,
     /// Eq. 19-20 blend weight `zeta` in [0, 1] (paper: 0.8).
     pub zeta: f64,
+    /// Ticks from a turn to the hand-over of its re-encoded DMP in lockstep (the loop waits for
+    /// the worker there, so runs are bit-identical), 1..=100000; paced mode takes it as soon as
+    /// it is ready.
+    pub handover_ticks: u64,
     /// Nominal samples per second of nominal time (recording and re-encoding grid), 10..=500.
     pub sample_rate: f64,
     /// Chord [m over `[p_a; p_r]`, rad over `[w_a; w_r]`] that defines the path direction of
@@ -447,6 +451,7 @@ impl Default for TeachConfig {
             turn_nu: 0.2,
             nu_filter_s: 0.03,
             zeta: 0.8,
+            handover_ticks: 20,
             sample_rate: 100.0,
             tangent_min_step: 0.03,
             alpha_s: 0.95,
@@ -490,6 +495,12 @@ impl TeachConfig {
             return bad(
                 "window",
                 format!("must be in 1..=4096, got {}", self.window),
+            );
+        }
+        if !(1..=100_000).contains(&self.handover_ticks) {
+            return bad(
+                "handover_ticks",
+                format!("must be in 1..=100000, got {}", self.handover_ticks),
             );
         }
         if !(1..=1000).contains(&self.decimation) {

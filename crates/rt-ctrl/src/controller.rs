@@ -411,7 +411,7 @@ impl Controller {
         let teach = if cfg.teach.skill.is_empty() {
             None
         } else {
-            Some(Teach::new(&cfg.teach, &model)?)
+            Some(Teach::new(&cfg.teach, &model, !cfg.looping.paced)?)
         };
         let mut teach_gains =
             ControlGains::per_arm(&model, cfg.teach.k_pos, cfg.teach.k_rot, cfg.gains.k_null);

@@ -137,7 +137,16 @@ pub struct Teach {
     from_worker: rtrb::Consumer<Box<TeachDmp>>,
     reports: rtrb::Consumer<WorkerReport>,
     worker: Option<JoinHandle<()>>,
+    /// Ticks at which the DMPs of pending turns take over (oldest first).
+    due: [u64; MAX_PENDING],
+    n_due: usize,
+    /// Lockstep: wait for a re-encoding that is due (a bit-identical log); paced: take it when
+    /// it is ready.
+    deterministic: bool,
 }
+
+/// Turns whose re-encoding may be pending at once.
+pub const MAX_PENDING: usize = 16;
 
 /// Setting up teach mode failed.
 #[derive(Debug, thiserror::Error)]
@@ -153,7 +162,9 @@ pub const WORKER_RING: usize = 8192;
 
 impl Teach {
     /// Loads the skill, samples its nominal path, starts the worker. Off the loop.
-    pub fn new(cfg: &TeachConfig, model: &Model) -> Result<Teach, TeachError> {
+    /// `deterministic`: each re-encoded DMP takes over exactly `handover_ticks` after its
+    /// turn, waiting for the worker if needed (lockstep); otherwise as soon as it is ready.
+    pub fn new(cfg: &TeachConfig, model: &Model, deterministic: bool) -> Result<Teach, TeachError> {
         let err = |detail: String| TeachError::Skill {
             path: cfg.skill.clone(),
             detail,
@@ -233,6 +244,9 @@ impl Teach {
             from_worker,
             reports,
             worker: Some(handle),
+            due: [0; MAX_PENDING],
+            n_due: 0,
+            deterministic,
         })
     }
 
@@ -253,10 +267,29 @@ impl Teach {
         (&self.force, &self.sigma)
     }
 
-    /// Takes a DMP the worker finished, if any (between ticks: continues from the current
-    /// state, so the reference does not jump). Returns the re-encode time (ms) on a hand-over.
+    /// Takes a DMP the worker finished, if any and due (between ticks: continues from the
+    /// current state, so the reference does not jump). Returns the re-encode time (ms) on a
+    /// hand-over.
     pub fn take_update(&mut self) -> Option<f64> {
-        let next = self.from_worker.pop().ok()?;
+        if self.n_due == 0 || (self.deterministic && self.ticks < self.due[0]) {
+            return None;
+        }
+        let next = if self.deterministic {
+            // lockstep: simulated time waits for the worker (bounded; a late DMP is taken
+            // when it comes)
+            let t0 = Instant::now();
+            loop {
+                match self.from_worker.pop() {
+                    Ok(d) => break d,
+                    Err(_) if t0.elapsed() < Duration::from_secs(2) => std::hint::spin_loop(),
+                    Err(_) => return None,
+                }
+            }
+        } else {
+            self.from_worker.pop().ok()?
+        };
+        self.due.copy_within(1..self.n_due, 0);
+        self.n_due -= 1;
         let old = std::mem::replace(&mut self.current, next);
         let ms = self.current.reencode_ms;
         self.handovers += 1;
@@ -385,11 +418,15 @@ impl Teach {
             if self.direction != 0 {
                 self.cycle += 1;
                 turned = Some(self.cycle);
-                if self
-                    .to_worker
-                    .push(ToWorker::Turn { cycle: self.cycle })
-                    .is_err()
+                if self.n_due < MAX_PENDING
+                    && self
+                        .to_worker
+                        .push(ToWorker::Turn { cycle: self.cycle })
+                        .is_ok()
                 {
+                    self.due[self.n_due] = self.ticks + self.cfg.handover_ticks;
+                    self.n_due += 1;
+                } else {
                     self.dropped += 1;
                 }
             }

@@ -1,0 +1,272 @@
+//! Teach mode end to end around the Rust dynamics (no plant process): the skill learned from
+//! the embedded demonstrations, an external push along the path moves the phase forward, a
+//! push the other way reverses it (a turn: the stretch is blended and re-encoded off the loop
+//! and the new DMP takes over without a jump in the reference), and the refined skill written
+//! at the end carries the refinement slots. The loop thread allocates nothing on any of these
+//! ticks (counting allocator; the worker thread allocates freely).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use nalgebra::{DVector, Vector3};
+use pbd_dualarm::{
+    bias_forces, cooperative_jacobians, crba, force_map_inverse, Data, Model, Vector12,
+};
+use pbd_learn::refine::{phase_index, tangents, NominalPath};
+use pbd_rt_ctrl::config::Config;
+use pbd_rt_ctrl::controller::{Controller, Events, DEFAULT_URDF, WIRE_JOINTS};
+use pbd_rt_ctrl::logger::{EventKind, ReferenceSample};
+use pbd_rt_ctrl::wire::{PlantCommand, PlantState, LAYOUT_VERSION, N_JOINTS};
+
+struct Counting;
+
+thread_local! {
+    static COUNT: Cell<bool> = const { Cell::new(false) };
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn note() {
+    let _ = COUNT.try_with(|c| {
+        if c.get() {
+            let _ = ALLOCS.try_with(|a| a.set(a.get() + 1));
+        }
+    });
+}
+
+// SAFETY: forwards to the system allocator; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+const DT: f64 = 5e-4;
+
+fn repo(path: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path)
+}
+
+/// The robot (the controller's own model, with the plant's armature) integrated by
+/// semi-implicit Euler, pushed at both TCPs by an extended wrench `f_push` (env on robot).
+struct MiniPlant {
+    model: Model,
+    data: Data,
+    perm: Vec<usize>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+}
+
+impl MiniPlant {
+    fn state(&self, seq: u64) -> PlantState {
+        let mut st = PlantState {
+            seq,
+            layout_version: LAYOUT_VERSION,
+            sim_time: seq as f64 * DT,
+            gripper_state: [1, 1],
+            ..PlantState::default()
+        };
+        for i in 0..N_JOINTS {
+            st.q[i] = self.q[self.perm[i]];
+            st.qdot[i] = self.qd[self.perm[i]];
+        }
+        st
+    }
+
+    fn step(&mut self, cmd: &PlantCommand, f_push: &Vector12) {
+        let n = self.model.nv();
+        cooperative_jacobians(&self.model, &mut self.data, &self.q).unwrap();
+        let [a1, a2] = self.data.coop.arm_pose;
+        let f_tcp = force_map_inverse(&a1, &a2, f_push);
+        let tau_ext: DVector<f64> =
+            self.data.coop.j_tcp.transpose() * DVector::from_column_slice(f_tcp.as_slice());
+        crba(&self.model, &mut self.data, &self.q).unwrap();
+        bias_forces(&self.model, &mut self.data, &self.q, &self.qd).unwrap();
+        let mut rhs = tau_ext - &self.data.bias;
+        for i in 0..N_JOINTS {
+            rhs[self.perm[i]] += cmd.tau[i];
+        }
+        let qdd = self
+            .data
+            .mass_matrix
+            .clone()
+            .cholesky()
+            .unwrap()
+            .solve(&rhs);
+        for j in 0..n {
+            self.qd[j] += DT * qdd[j];
+            self.q[j] += DT * self.qd[j];
+        }
+    }
+}
+
+fn counted<R>(f: impl FnOnce() -> R) -> (R, usize) {
+    ALLOCS.with(|a| a.set(0));
+    COUNT.with(|c| c.set(true));
+    let r = f();
+    COUNT.with(|c| c.set(false));
+    (r, ALLOCS.with(|a| a.get()))
+}
+
+#[test]
+fn push_forward_turn_blend_handover_and_save() {
+    let dir = std::env::temp_dir().join(format!("pbd-teach-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let model = Model::from_urdf_str(DEFAULT_URDF, "left_tcp", "right_tcp")
+        .unwrap()
+        .with_armature(0.01)
+        .unwrap();
+    let demos = pbd_learn::read_demo_dir(&repo("data/demos")).unwrap();
+    let learned = pbd_learn::learn(
+        &demos,
+        &pbd_learn::pipeline::LearnSettings::default(),
+        &pbd_learn::config::ConfigSettings::default(),
+        &model,
+        "bimanual_lwr4",
+        &mut |_, _, _| {},
+    )
+    .unwrap();
+    let skill = learned.skill;
+    let skill_path = dir.join("skill.json");
+    skill.save(&skill_path).unwrap();
+    let refined_path = dir.join("refined.json");
+    let text = format!(
+        "mode = \"teach\"\n[teach]\nskill = {:?}\napproach_s = 0.2\n",
+        skill_path.display().to_string()
+    );
+    let cfg = Config::from_toml(&text, "test").unwrap();
+    let mut ctrl = Controller::new(&cfg).unwrap();
+
+    // the path directions the controller uses (same function, same grid)
+    let path = NominalPath::sample(&skill.dmp, cfg.teach.sample_rate).unwrap();
+    let dirs = tangents(&path.poses, [cfg.teach.tangent_min_step; 2]);
+    let alpha = skill.dmp.settings().alpha_x;
+
+    let perm: Vec<usize> = WIRE_JOINTS
+        .iter()
+        .map(|n| model.joint_index(n).unwrap())
+        .collect();
+    let mut q = vec![0.0; model.nv()];
+    for (i, name) in skill.initial_configuration.joint_names.iter().enumerate() {
+        q[model.joint_index(name).unwrap()] = skill.initial_configuration.q[i];
+    }
+    let mut plant = MiniPlant {
+        data: Data::new(&model),
+        perm,
+        qd: vec![0.0; model.nv()],
+        q,
+        model,
+    };
+    let mut cmd = PlantCommand::default();
+    let mut reference = ReferenceSample::default();
+    let mut events = Events::default();
+    let mut allocs = 0;
+    let mut seq = 0u64;
+    let mut turns = Vec::new();
+    let mut handovers = Vec::new();
+    let mut refs: Vec<ReferenceSample> = Vec::new();
+    // approach (0.2 s + 0.5 s settle), push forward 1.5 s, push back 1.0 s
+    let phases = [(0.8, 0.0), (1.5, 15.0), (1.5, -15.0)];
+    for (duration, push) in phases {
+        for _ in 0..(duration / DT) as usize {
+            let st = plant.state(seq);
+            let (_, a) = counted(|| ctrl.tick(&st, &mut cmd, &mut reference, &mut events));
+            allocs += a;
+            for (kind, value) in events.iter() {
+                match kind {
+                    EventKind::TeachTurn => turns.push((seq, value)),
+                    EventKind::DmpHandover => handovers.push((seq, value)),
+                    _ => {}
+                }
+            }
+            events.clear();
+            let k = phase_index(reference.phase, alpha, path.poses.len());
+            let t = dirs[k];
+            let mut f = Vector12::zeros();
+            for i in 0..3 {
+                f[i] = push * t[i];
+                f[6 + i] = push * t[3 + i];
+            }
+            plant.step(&cmd, &f);
+            refs.push(reference);
+            seq += 1;
+        }
+    }
+    assert_eq!(allocs, 0, "the teach tick allocates on the loop thread");
+    let at = |t: f64| refs[(t / DT) as usize];
+    // forward while pushed along the path, back while pushed against it
+    let x_fwd = at(2.3).phase;
+    assert!(at(0.79).phase == 1.0, "no motion before the push");
+    assert!(
+        x_fwd < 0.97,
+        "the push along the path moved the phase: {x_fwd}"
+    );
+    assert!(at(2.3).nu > 0.2, "nu {}", at(2.3).nu);
+    let x_back = at(3.79).phase;
+    assert!(
+        x_back > x_fwd + 0.005,
+        "pushed back: {x_back} after {x_fwd}"
+    );
+    assert!(at(3.79).nu < -0.2, "nu {}", at(3.79).nu);
+    // exactly one turn, then the re-encoded DMP took over
+    assert_eq!(turns.len(), 1, "turns {turns:?}");
+    assert_eq!(turns[0].1, 1.0);
+    assert_eq!(handovers.len(), 1, "hand-overs {handovers:?}");
+    let (h, ms) = handovers[0];
+    assert!(ms > 0.0 && ms < 1000.0, "re-encode time {ms} ms");
+    // no jump of the reference at the hand-over: the step across it is no larger than the
+    // steps around it (position and velocity)
+    let step = |i: usize| {
+        let a = &refs[i];
+        let b = &refs[i + 1];
+        let p = (Vector3::from(b.absolute_position) - Vector3::from(a.absolute_position)).norm()
+            + (Vector3::from(b.relative_position) - Vector3::from(a.relative_position)).norm();
+        p
+    };
+    let h = h as usize;
+    let around = (h - 20..h - 1)
+        .chain(h + 1..h + 20)
+        .map(step)
+        .fold(0.0, f64::max);
+    eprintln!(
+        "turn at tick {}, hand-over at {h} ({ms:.2} ms): step {:.2e} m, around {around:.2e} m",
+        turns[0].0,
+        step(h - 1)
+    );
+    assert!(
+        step(h - 1) <= 2.0 * around + 1e-9,
+        "reference jumped at the hand-over"
+    );
+    // the refined skill: refinement slots filled, the re-encoded DMP differs where it was
+    // pushed, the cycle is counted
+    let cycles = ctrl
+        .finish_teach(Some(refined_path.clone()))
+        .unwrap()
+        .unwrap();
+    assert_eq!(cycles, 1);
+    let refined = pbd_learn::Skill::load(&refined_path).unwrap();
+    assert_eq!(refined.refinement.cycles, 1);
+    assert!(refined.refinement.nu.is_some());
+    assert!(refined.refinement.force.is_some());
+    assert!(refined.refinement.stiffness.is_some());
+    assert!(refined.dmp != skill.dmp, "the blended path was re-encoded");
+    let nu = refined.refinement.nu.as_ref().unwrap();
+    let mid = nu.eval(0.5 * (x_fwd + 1.0)).unwrap()[0];
+    eprintln!("nu(x) in the pushed stretch: {mid:.3}");
+    std::fs::remove_dir_all(&dir).ok();
+}
