@@ -421,6 +421,15 @@ class OperatorConfig:
     backoff: float = 0.3  #: back-off on a jam [s of progress]
     backoff_timeout: float = 3.0  #: a back-off gives up after this [s]
     max_retries: int = 3
+    #: integral gains of the correction (a person keeps pushing until the pose looks right):
+    #: the integrated push is bounded by the human limits (anti-windup) and decays with
+    #: ``leak`` [1/s] when the step does not correct
+    k_ci: float = 0.0  #: lateral [N/(m s)]
+    k_ri: float = 0.0  #: rotational [N m/(rad s)]
+    leak: float = 2.0
+    #: ground-truth trace in the summary (B's tip against A's axis, A's tilt, progress, push)
+    #: every this many operator updates (0: none)
+    trace_every: int = 4
 
     def __post_init__(self):
         where = "operator config"
@@ -433,7 +442,9 @@ class OperatorConfig:
             raise ValueError(f"{where}: every must be an integer in 1..100, got {self.every!r}")
         if isinstance(self.max_retries, bool) or not isinstance(self.max_retries, int) or self.max_retries < 0:
             raise ValueError(f"{where}: max_retries must be a non-negative integer, got {self.max_retries!r}")
-        for f in ("b_v", "k_c", "d_c", "k_r", "d_r", "rot_weight", "jam_progress", "backoff"):
+        if isinstance(self.trace_every, bool) or not isinstance(self.trace_every, int) or self.trace_every < 0:
+            raise ValueError(f"{where}: trace_every must be a non-negative integer, got {self.trace_every!r}")
+        for f in ("b_v", "k_c", "d_c", "k_r", "d_r", "rot_weight", "jam_progress", "backoff", "k_ci", "k_ri", "leak"):
             _finite(where, f, getattr(self, f), 0.0)
         _finite(where, "push", self.push, 0.0, self.max_force)
         for f in ("window", "step_timeout", "jam_window", "backoff_timeout"):
@@ -457,7 +468,7 @@ def parse_plan(obj, config: OperatorConfig | None = None) -> tuple[list[Step], O
         if bad:
             raise ValueError(f"plan config: unknown field(s) {bad}")
         for k, v in cfg_obj.items():
-            if k not in ("every", "max_retries"):
+            if k not in ("every", "max_retries", "trace_every"):
                 _finite("plan config", k, v)
         config = OperatorConfig(**cfg_obj)
     steps = [parse_step(i, s, config.max_force) for i, s in enumerate(obj)]
@@ -548,6 +559,16 @@ class TeachingOperator:
         self.max_force_rate = [0.0, 0.0]
         self.max_moment_rate = [0.0, 0.0]
         self.time = 0.0
+        self._int = np.zeros((2, 6))  # integrated correction (force, moment) per hand
+        self._updates = 0
+        self._sites = None
+        #: ground-truth trace (every ``trace_every`` updates): time, progress, step, B's tip
+        #: against A's axis (depth, radial offset [m], misalignment [deg]), A's tilt from the
+        #: vertical [deg], A's bottom against the pedestal top (lateral, height [m]), wanted
+        #: |F|, |M| per hand
+        self.trace: dict[str, list] = {k: [] for k in (
+            "t", "s", "step", "depth", "radial", "misalignment_deg", "tilt_a_deg", "lateral_a", "height_a",
+            "force_l", "force_r", "moment_l", "moment_r")}
 
     @classmethod
     def from_files(cls, truth_path: str, plan_path: str, config: OperatorConfig | None = None) -> TeachingOperator:
@@ -583,6 +604,31 @@ class TeachingOperator:
         w = 2.0 * math.pi * self.cfg.bandwidth_hz / math.sqrt(math.sqrt(2.0) - 1.0)  # -3 dB -> pole
         self._alpha = 1.0 - math.exp(-w * self._dt_op)
         self._ids = {a: (plant.tcp_body[a], plant.wrist_body[a]) for a in ("left", "right")}
+        try:
+            m = plant.model
+            self._sites = tuple(m.site(n).id for n in ("tube_a_mouth", "tube_b_tip", "tube_a_bottom", "pedestal_top"))
+        except (KeyError, AttributeError):
+            self._sites = None
+
+    def _record_trace(self, plant, t: float) -> None:
+        d = plant.data
+        sm, st, sb, sp = self._sites
+        za = d.site_xmat[sm].reshape(3, 3)[:, 2]
+        zb = d.site_xmat[st].reshape(3, 3)[:, 2]
+        dd = d.site_xpos[st] - d.site_xpos[sm]
+        ax = float(dd @ za)
+        rad = _norm(dd - ax * za)
+        mis = math.degrees(math.acos(min(1.0, max(-1.0, -float(za @ zb)))))
+        za_b = d.site_xmat[sb].reshape(3, 3)[:, 2]
+        tilt = math.degrees(math.acos(min(1.0, max(-1.0, float(za_b[2])))))
+        db = d.site_xpos[sb] - d.site_xpos[sp]
+        w = self.wanted
+        tr = self.trace
+        for k, v in (("t", t), ("s", self.progress), ("step", self.step_index), ("depth", -ax), ("radial", rad),
+                     ("misalignment_deg", mis), ("tilt_a_deg", tilt), ("lateral_a", math.hypot(db[0], db[1])),
+                     ("height_a", float(db[2])), ("force_l", _norm(w[0, :3])), ("force_r", _norm(w[1, :3])),
+                     ("moment_l", _norm(w[0, 3:])), ("moment_r", _norm(w[1, 3:]))):
+            tr[k].append(round(float(v), 5) if k != "step" else int(v))
 
     # -------------------------------------------------------------- perception
     def _observe(self, plant):
@@ -609,7 +655,12 @@ class TeachingOperator:
         else:
             direction, speed, correct, push = wanted
             self.wanted[:] = self._push(obs, direction, speed, correct, push)
+        if wanted is None or not wanted[2]:
+            self._int *= math.exp(-self.cfg.leak * self._dt_op)
         self._filter()
+        self._updates += 1
+        if self.cfg.trace_every and self._sites is not None and self._updates % self.cfg.trace_every == 0:
+            self._record_trace(plant, t)
 
     def _start_step(self, t: float) -> None:
         st = self.steps[self.step_index]
@@ -726,8 +777,14 @@ class TeachingOperator:
                 if tang is not None:
                     e = e - (e @ tang) * tang
                     vl = vl - (vl @ tang) * tang
-                f += cfg.k_c * e - cfg.d_c * vl
-                mom += cfg.k_r * rotation_error(qt, q) - cfg.d_r * w
+                er = rotation_error(qt, q)
+                acc = self._int[i]
+                if cfg.k_ci > 0.0:
+                    acc[:3] = _clip_norm(acc[:3] + (cfg.k_ci * self._dt_op) * e, cfg.max_force)
+                if cfg.k_ri > 0.0:
+                    acc[3:] = _clip_norm(acc[3:] + (cfg.k_ri * self._dt_op) * er, cfg.max_moment)
+                f += cfg.k_c * e - cfg.d_c * vl + acc[:3]
+                mom += cfg.k_r * er - cfg.d_r * w + acc[3:]
             f = _clip_norm(f, cfg.max_force)
             mom = _clip_norm(mom, cfg.max_moment)
             # the wrench acts at the wrist link's COM: same force, moment about the COM
@@ -786,4 +843,5 @@ class TeachingOperator:
             "max_force_rate": [round(x, 2) for x in self.max_force_rate],
             "max_moment_rate": [round(x, 2) for x in self.max_moment_rate],
             "log": [r.as_dict() for r in recs],
+            "trace": self.trace,
         }
