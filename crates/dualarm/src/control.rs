@@ -62,6 +62,8 @@ impl Reference {
 }
 
 /// The damping `D` of eq. 29.
+// a gain set is built once, off the control path; a boxed matrix would only add a pointer
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Damping {
     /// A fixed 12 x 12 matrix (N s/m, N m s/rad).

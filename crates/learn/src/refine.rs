@@ -102,7 +102,7 @@ impl NominalPath {
                 )
             })
             .collect();
-        Ok(BimanualDmp::fit(settings.clone(), &self.times, &samples)?)
+        Ok(BimanualDmp::fit(*settings, &self.times, &samples)?)
     }
 
     /// Blends the recorded poses (index, pose) into the path (eq. 19-20); returns how many
@@ -157,7 +157,7 @@ pub fn tangents(poses: &[CoopPose], min_step: [f64; 2]) -> Vec<[f64; 12]> {
         };
         let norm = |v: &[f64; 6]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
         let found = (k + 1..n)
-            .map(|j| d(j))
+            .map(&d)
             .find(|v| norm(v) >= min_step[which])
             .or_else(|| {
                 (0..k)
@@ -370,23 +370,67 @@ pub fn fit_profile<const D: usize>(
     Ok(Some(PhaseSignal::fit(settings, &xs, &vs, D)?))
 }
 
+/// `values` with every unrecorded sample set to the nearest recorded one (ties: the earlier);
+/// all `None` stays all `None`.
+pub fn fill_nearest<T: Copy>(values: &[Option<T>]) -> Vec<Option<T>> {
+    let recorded: Vec<usize> = (0..values.len()).filter(|&k| values[k].is_some()).collect();
+    if recorded.is_empty() {
+        return values.to_vec();
+    }
+    (0..values.len())
+        .map(|k| {
+            let j = match recorded.binary_search(&k) {
+                Ok(i) => recorded[i],
+                Err(0) => recorded[0],
+                Err(i) if i == recorded.len() => recorded[i - 1],
+                Err(i) => {
+                    let (a, b) = (recorded[i - 1], recorded[i]);
+                    if k - a <= b - k {
+                        a
+                    } else {
+                        b
+                    }
+                }
+            };
+            values[j]
+        })
+        .collect()
+}
+
 /// The refined skill: `base` with the re-encoded DMP and the refinement slots filled (nu,
-/// force, stiffness fitted over the recorded phases; cycles).
+/// force, stiffness fitted over the whole path; cycles). Where the teaching never went, `nu`
+/// continues the nearest recorded speed (a skill must not stop where nobody pushed), the force
+/// is zero and the environment stiffness zero (no contact was seen there).
 pub fn refined_skill(
     base: &Skill,
     path: &NominalPath,
     profiles: &Profiles,
     cycles: u32,
 ) -> Result<Skill, LearnError> {
-    let settings = base.dmp.settings().clone();
+    let settings = *base.dmp.settings();
     let mut skill = base.clone();
     skill.dmp = path.encode(&settings)?;
     let nu: Vec<Option<[f64; 1]>> = profiles.nu.iter().map(|v| v.map(|v| [v])).collect();
-    let fitted_nu = fit_profile(&settings, &path.phases, &nu)?;
+    let fitted_nu = fit_profile(&settings, &path.phases, &fill_nearest(&nu))?;
+    let touched = profiles.force.iter().any(Option::is_some);
+    let zero_filled = |v: &[Option<[f64; 12]>]| -> Vec<Option<[f64; 12]>> {
+        v.iter().map(|x| Some(x.unwrap_or([0.0; 12]))).collect()
+    };
+    let stiffness_filled: Vec<Option<[f64; 6]>> = profiles
+        .stiffness
+        .iter()
+        .map(|x| Some(x.unwrap_or([0.0; 6])))
+        .collect();
+    let (force, stiffness) = if touched {
+        (
+            fit_profile(&settings, &path.phases, &zero_filled(&profiles.force))?,
+            fit_profile(&settings, &path.phases, &stiffness_filled)?,
+        )
+    } else {
+        (None, None)
+    };
     skill.refinement.nu = fitted_nu.or(base.refinement.nu.clone());
-    let force = fit_profile(&settings, &path.phases, &profiles.force)?;
     skill.refinement.force = force.or(base.refinement.force.clone());
-    let stiffness = fit_profile(&settings, &path.phases, &profiles.stiffness)?;
     skill.refinement.stiffness = stiffness.or(base.refinement.stiffness.clone());
     skill.refinement.cycles = base.refinement.cycles + cycles;
     Ok(skill)
@@ -507,6 +551,16 @@ mod tests {
             ..Default::default()
         })
         .is_err());
+    }
+
+    #[test]
+    fn fill_nearest_continues_the_closest_sample() {
+        let v = [None, Some(1.0), None, None, Some(4.0), None];
+        let f: Vec<f64> = fill_nearest(&v).into_iter().map(Option::unwrap).collect();
+        assert_eq!(f, [1.0, 1.0, 1.0, 4.0, 4.0, 4.0]);
+        assert!(fill_nearest::<f64>(&[None, None])
+            .iter()
+            .all(Option::is_none));
     }
 
     #[test]

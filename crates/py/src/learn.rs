@@ -514,8 +514,173 @@ pub fn register(parent: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(learn, &m)?)?;
     m.add_function(wrap_pyfunction!(evaluate_skill, &m)?)?;
     m.add_function(wrap_pyfunction!(run_embedded_demo, &m)?)?;
+    m.add_function(wrap_pyfunction!(blend, &m)?)?;
+    m.add_function(wrap_pyfunction!(tangents, &m)?)?;
+    m.add_class::<PyStiffnessEstimator>()?;
     m.add("SKILL_FORMAT_VERSION", pl::skill::SKILL_FORMAT_VERSION)?;
     m.add("DEMO_FORMAT_VERSION", pl::format::DEMO_FORMAT_VERSION)?;
     parent.add_submodule(&m)?;
     Ok(())
+}
+
+type R2<'py> = numpy::PyReadonlyArray2<'py, f64>;
+
+/// A `(K, ...)` cooperative path from its four arrays (`p_a (K,3)`, `q_a (K,4)`, `p_r (K,3)`,
+/// `q_r (K,4)`).
+fn coop_path(what: &str, p: (R2<'_>, R2<'_>, R2<'_>, R2<'_>)) -> PyResult<Vec<CoopPose>> {
+    use crate::convert::{quats, rows};
+    let pa = rows(&format!("{what} p_a"), &p.0, Some(3))?;
+    let qa = quats(&format!("{what} q_a"), &p.1)?;
+    let pr = rows(&format!("{what} p_r"), &p.2, Some(3))?;
+    let qr = quats(&format!("{what} q_r"), &p.3)?;
+    let k = pa.len();
+    if qa.len() != k || pr.len() != k || qr.len() != k {
+        return Err(value_error(format!(
+            "{what}: p_a, q_a, p_r, q_r must have the same length"
+        )));
+    }
+    if pa.iter().chain(&pr).flatten().any(|x| !x.is_finite()) {
+        return Err(value_error(format!("{what}: non-finite position")));
+    }
+    Ok((0..k)
+        .map(|i| CoopPose {
+            p_a: nalgebra::Vector3::from_column_slice(&pa[i]),
+            q_a: qa[i],
+            p_r: nalgebra::Vector3::from_column_slice(&pr[i]),
+            q_r: qr[i],
+        })
+        .collect())
+}
+
+/// Eq. 19-20 (corrected) per arm for a whole path: the nominal `(p_a, q_a, p_r, q_r)` and the
+/// measured path at the same phases blended with weight `zeta` in [0, 1] (1 = the measured
+/// path). Returns a dict of `(K, 3|4)` arrays `p_a, q_a, p_r, q_r` (plus arm poses).
+#[pyfunction]
+#[pyo3(signature = (nominal, measured, zeta=0.8))]
+fn blend<'py>(
+    py: Python<'py>,
+    nominal: (R2<'_>, R2<'_>, R2<'_>, R2<'_>),
+    measured: (R2<'_>, R2<'_>, R2<'_>, R2<'_>),
+    zeta: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    if !(zeta.is_finite() && (0.0..=1.0).contains(&zeta)) {
+        return Err(value_error(format!("zeta must be in [0, 1], got {zeta}")));
+    }
+    let n = coop_path("nominal", nominal)?;
+    let m = coop_path("measured", measured)?;
+    if n.len() != m.len() {
+        return Err(value_error(format!(
+            "nominal has {} samples, measured {}",
+            n.len(),
+            m.len()
+        )));
+    }
+    let out: Vec<CoopPose> = n
+        .iter()
+        .zip(&m)
+        .map(|(a, b)| pl::refine::blend(a, b, zeta))
+        .collect();
+    let times: Vec<f64> = (0..out.len()).map(|k| k as f64).collect();
+    coop_dict(py, &times, &out)
+}
+
+/// Eq. 18's path directions per sample, `(K, 12)`: the unit positional tangent over
+/// `[p_a; p_r]` and the unit rotation axis over `[w_a; w_r]`, each the chord to the first
+/// sample at least `min_step` (m / rad) away (bridging pauses; zeros if the path never moves
+/// that far).
+#[pyfunction]
+#[pyo3(signature = (path, min_step=0.03))]
+fn tangents<'py>(
+    py: Python<'py>,
+    path: (R2<'_>, R2<'_>, R2<'_>, R2<'_>),
+    min_step: f64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    if !(min_step.is_finite() && min_step > 0.0 && min_step <= 1.0) {
+        return Err(value_error(format!(
+            "min_step must be in (0, 1], got {min_step}"
+        )));
+    }
+    let c = coop_path("path", path)?;
+    let t = pl::refine::tangents(&c, [min_step, min_step]);
+    Ok(matrix(py, t.len(), 12, |r, k| t[r][k]))
+}
+
+/// The environment-stiffness estimator of eq. 25 (exponentially weighted least squares over
+/// the last `window` samples, forgetting factor `alpha_s`; contact starts above
+/// `contact_force` N and the contact position is estimated with the stiffness).
+#[pyclass(module = "pbd.learn", name = "StiffnessEstimator")]
+pub struct PyStiffnessEstimator {
+    inner: pl::refine::StiffnessEstimator,
+}
+
+#[pymethods]
+impl PyStiffnessEstimator {
+    #[new]
+    #[pyo3(signature = (alpha_s=0.95, window=40, contact_force=2.0, min_displacement=1e-4))]
+    fn new(
+        alpha_s: f64,
+        window: usize,
+        contact_force: f64,
+        min_displacement: f64,
+    ) -> PyResult<Self> {
+        let s = pl::refine::EstimatorSettings {
+            alpha_s,
+            window,
+            contact_force,
+            min_displacement,
+        };
+        Ok(Self {
+            inner: pl::refine::StiffnessEstimator::new(s).map_err(value_error)?,
+        })
+    }
+
+    /// Adds one sample (position (3,) in m, force on the environment (3,) in N); returns the
+    /// diagonal stiffness estimate (3,) in N/m.
+    fn update<'py>(
+        &mut self,
+        py: Python<'py>,
+        p: numpy::PyReadonlyArray1<'_, f64>,
+        f: numpy::PyReadonlyArray1<'_, f64>,
+    ) -> PyResult<A1<'py>> {
+        let p = crate::convert::vector3("p", &p)?;
+        let f = crate::convert::vector3("f", &f)?;
+        if p.iter().chain(f.iter()).any(|x| !x.is_finite()) {
+            return Err(value_error("p and f must be finite"));
+        }
+        Ok(a1(py, self.inner.update(&p, &f)))
+    }
+
+    /// Runs [`update`] over `(N, 3)` positions and forces; returns the `(N, 3)` estimates.
+    fn run<'py>(
+        &mut self,
+        py: Python<'py>,
+        p: R2<'_>,
+        f: R2<'_>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let p = crate::convert::rows("p", &p, Some(3))?;
+        let f = crate::convert::rows("f", &f, Some(3))?;
+        if p.len() != f.len() {
+            return Err(value_error("p and f must have the same length"));
+        }
+        if p.iter().chain(&f).flatten().any(|x| !x.is_finite()) {
+            return Err(value_error("p and f must be finite"));
+        }
+        let out: Vec<[f64; 3]> = p
+            .iter()
+            .zip(&f)
+            .map(|(a, b)| {
+                self.inner.update(
+                    &nalgebra::Vector3::from_column_slice(a),
+                    &nalgebra::Vector3::from_column_slice(b),
+                )
+            })
+            .collect();
+        Ok(matrix(py, out.len(), 3, |r, k| out[r][k]))
+    }
+
+    /// Where contact was detected (the force threshold), or None.
+    #[getter]
+    fn contact_onset(&self) -> Option<(f64, f64, f64)> {
+        self.inner.contact_onset().map(|p| (p[0], p[1], p[2]))
+    }
 }

@@ -66,7 +66,9 @@ pub struct CrossedSample {
     pub stiffness: [f64; 6],
 }
 
-/// What the loop sends the worker.
+/// What the loop sends the worker (moved through a ring allocated once: a boxed sample would
+/// allocate on the loop).
+#[allow(clippy::large_enum_variant)]
 pub enum ToWorker {
     Sample(CrossedSample),
     /// The direction changed: blend what was recorded since the previous change (`cycle` is
@@ -454,7 +456,7 @@ impl Teach {
             self.force[i] = f_e[i];
         }
         let actual = data.coop.geometry.pose;
-        if self.ticks % self.cfg.decimation.max(1) == 0 {
+        if self.ticks.is_multiple_of(self.cfg.decimation.max(1)) {
             let sa = self.estimators[0].update(&actual.p_a, &Vector3::new(f_e[0], f_e[1], f_e[2]));
             let sr = self.estimators[1].update(&actual.p_r, &Vector3::new(f_e[6], f_e[7], f_e[8]));
             self.sigma = [sa[0], sa[1], sa[2], sr[0], sr[1], sr[2]];
@@ -511,14 +513,12 @@ impl Teach {
                 std::thread::sleep(Duration::from_millis(1));
             }
             result = loop {
-                if let Ok(r) = self.reports.pop() {
-                    if let WorkerReport::Saved { ok, cycles } = r {
-                        break if ok {
-                            Ok(cycles)
-                        } else {
-                            Err(format!("could not write {}", p.display()))
-                        };
-                    }
+                if let Ok(WorkerReport::Saved { ok, cycles }) = self.reports.pop() {
+                    break if ok {
+                        Ok(cycles)
+                    } else {
+                        Err(format!("could not write {}", p.display()))
+                    };
                 }
                 if t0.elapsed() > timeout {
                     break Err(format!("saving {} timed out", p.display()));

@@ -234,9 +234,8 @@ fn push_forward_turn_blend_handover_and_save() {
     let step = |i: usize| {
         let a = &refs[i];
         let b = &refs[i + 1];
-        let p = (Vector3::from(b.absolute_position) - Vector3::from(a.absolute_position)).norm()
-            + (Vector3::from(b.relative_position) - Vector3::from(a.relative_position)).norm();
-        p
+        (Vector3::from(b.absolute_position) - Vector3::from(a.absolute_position)).norm()
+            + (Vector3::from(b.relative_position) - Vector3::from(a.relative_position)).norm()
     };
     let h = h as usize;
     let around = (h - 20..h - 1)
