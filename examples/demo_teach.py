@@ -1,0 +1,248 @@
+"""Kinesthetic refinement (paper section III) of the LfO skill with the simulated teacher.
+
+Writes the truth path (ground-truth TCP poses of the task, ``pbd.learn.generate(2026,
+5).canonical(100)``), the operator plan and the scenario under ``--out``, runs ``pbd-ctrl`` in
+teach mode with the MuJoCo plant and the simulated operator (``pbd_sim.operator``), prints a
+table per pass (refinement cycles, ground truth of B's tip against A's axis at the end of the
+pass), the path error of the skill at both insertion points before and after refinement
+(per-arm TCP poses against the truth path at s = 4.0 and s = 8.4), then a speed pass on the
+refined skill (a second session: the snap-fit latch makes the insertion irreversible, so the
+operator cannot go back to the start in the first one) and an autonomous playback of the
+refined skill in mode ``dmp`` (as ``examples/demo_skill.py``) with the insertion and seat
+outcome by ground truth. Exits 0 when everything ran, whatever the assembly outcome.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import math
+import os
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+
+from pbd import dmp, dualarm, learn
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+S_REL, S_ABS = 4.0, 8.4  # truth path's insertion points (ends of the two insertion segments)
+
+# the operator's settings: integral correction (a person keeps pushing until it looks right)
+OPERATOR = {"k_ri": 100.0, "k_ci": 4000.0}
+# teach mode: the controller's defaults (k_rot 20 N m/rad per hand: 10 N m turns a hand by
+# ~29 deg, enough for the ~20 deg of the LfO skill at the relative insertion; lower k_rot made
+# the direction detection chatter, see the report)
+TEACH: dict = {}
+
+
+def refinement_plan(b) -> dict:
+    """Relative insertion: pass 1 advance (correction on from s = 1.0, well before the mouth;
+    stops at s = 3.5, short of the latch), pass 2 retreat, pass 3 advance through the insertion,
+    the transport and the absolute insertion (its pass 1); absolute insertion passes 2 and 3,
+    then a short pull back (the turn that blends pass 3)."""
+    return {"steps": [
+        {"action": "pause", "duration": 3.7},  # approach_s (3 s) + 0.5 s settle
+        {"action": "advance", "to": 1.0, "speed": 1.0, "correct": False},
+        {"action": "advance", "to": 3.5, "speed": 0.5, "correct": True},
+        {"action": "retreat", "to": 2.4, "speed": 0.5, "correct": True},
+        {"action": "advance", "to": b[3], "correct": True,
+         "speed_profile": [[2.4, 0.5], [b[1], 0.5], [b[1] + 0.3, 1.0], [b[2] - 0.2, 1.0], [b[2], 0.5], [b[3], 0.5]]},
+        {"action": "retreat", "to": 7.2, "speed": 0.5, "correct": True},
+        {"action": "advance", "to": b[3], "speed": 0.5, "correct": True},
+        {"action": "retreat", "to": b[3] - 0.1, "speed": 0.3, "correct": True},
+        {"action": "pause", "duration": 0.5},
+    ], "config": OPERATOR}
+
+
+def speed_plan(b) -> dict:
+    """One sweep from the start to the end of the absolute insertion: fast in free space, slow
+    at both insertions (no turn: nothing is blended, nu(x) is recorded). Without ``correct``
+    the operator does not back off on a jam (a back-off would be a turn, i.e. a blend)."""
+    return {"steps": [
+        {"action": "pause", "duration": 3.7},
+        {"action": "advance", "to": b[3], "correct": False, "timeout": 25.0,
+         "speed_profile": [[0.0, 1.5], [b[0] - 0.4, 1.5], [b[0], 0.5], [b[1], 0.5], [b[1] + 0.3, 1.5],
+                           [b[2] - 0.3, 1.5], [b[2], 0.5], [b[3], 0.5]]},
+        {"action": "pause", "duration": 0.3},
+    ], "config": OPERATOR}
+
+
+def write_truth(out: pathlib.Path) -> dict:
+    c = learn.generate(2026, 5).canonical(100.0)
+    truth = {"t": c["times"].tolist(), "p1": c["p1"].tolist(), "q1": c["q1"].tolist(),
+             "p2": c["p2"].tolist(), "q2": c["q2"].tolist(), "boundaries": [float(x) for x in c["boundaries"]]}
+    (out / "truth_path.json").write_text(json.dumps(truth))
+    return truth
+
+
+def teach_session(a, out: pathlib.Path, tag: str, skill: pathlib.Path, plan: dict, duration: float):
+    plan_path, plant_json = out / f"{tag}_plan.json", out / f"{tag}_plant.json"
+    plan_path.write_text(json.dumps(plan))
+    plant_json.unlink(missing_ok=True)
+    saved = out / f"{tag}_skill.json"
+    lines = [
+        'mode = "teach"', "[plant]", f"duration = {duration}",
+        f'args = ["--json", "{plant_json}", "--teach-plan", "{plan_path}", "--truth-path", '
+        f'"{out / "truth_path.json"}", "--stop-when-done"]',
+        f'prefix = "{a.prefix}-{tag}"', "[log]", f'path = "{out / f"{tag}.mcap"}"',
+        "[payload]", "left_mass = 0.15", "left_com = [0.04, 0.0, 0.0]", "right_mass = 0.12",
+        "right_com = [0.04, 0.0, 0.0]", "[teach]", f'skill = "{skill}"', f'save_path = "{saved}"',
+    ] + [f"{k} = {json.dumps(v)}" for k, v in TEACH.items()]
+    scenario = out / f"{tag}_scenario.toml"
+    scenario.write_text("\n".join(lines) + "\n")
+    p = subprocess.run([a.binary, "run", "--config", str(scenario)], cwd=ROOT, capture_output=True, text=True,
+                       timeout=1200)
+    summary = next((json.loads(x)["pbd_ctrl"] for x in p.stdout.splitlines() if x.startswith('{"pbd_ctrl"')), None)
+    if summary is None or not plant_json.exists() or not saved.exists():
+        raise RuntimeError(p.stdout[-3000:] + p.stderr[-3000:])
+    return summary, json.loads(plant_json.read_text()), saved
+
+
+def turn_times(mcap: pathlib.Path) -> np.ndarray:
+    from pbd import log
+    ev = log.read_mcap(str(mcap)).get("/pbd/events", {})
+    if not ev:
+        return np.zeros(0)
+    kind, t = np.asarray(ev["kind"]), np.asarray(ev["sim_time"])
+    return t[kind == 40]
+
+
+def rot_deg(qa, qb) -> float:
+    d = abs(float(np.dot(qa, qb)) / (np.linalg.norm(qa) * np.linalg.norm(qb)))
+    return math.degrees(2.0 * math.acos(min(1.0, d)))
+
+
+def insertion_errors(skill_path: pathlib.Path, truth: dict) -> dict:
+    """Per-arm TCP pose error of the skill's DMP at the ends of its two insertion segments
+    against the truth path at s = 4.0 and 8.4: {name: (left mm, left deg, right mm, right deg)}."""
+    sk = json.loads(skill_path.read_text())
+    model = dmp.BimanualDmp.from_json(json.dumps(sk["dmp"]))
+    n = int(round(model.tau / 0.001))
+    _, pa, qa, pr, qr = model.rollout(0.001, np.ones(n))
+    ends = {sg["label"]: sg["t_end"] for sg in sk["segments"]}
+    t = np.asarray(truth["t"])
+    res = {}
+    for name, seg, s in (("relative", "relative insertion", S_REL), ("absolute", "absolute insertion", S_ABS)):
+        k = min(int(round(ends[seg] / 0.001)), n)
+        p1, q1, p2, q2 = dualarm.arms_from_absolute_relative(pa[k], qa[k], pr[k], qr[k])
+        j = int(np.argmin(np.abs(t - s)))
+        P1, Q1, P2, Q2 = (np.asarray(truth[f][j]) for f in ("p1", "q1", "p2", "q2"))
+        res[name] = (np.linalg.norm(p1 - P1) * 1e3, rot_deg(q1, Q1), np.linalg.norm(p2 - P2) * 1e3, rot_deg(q2, Q2))
+    return res
+
+
+def pass_table(plant: dict, turns: np.ndarray) -> list[str]:
+    op = plant["operator"]
+    tr = op.get("trace") or {}
+    tt = np.asarray(tr.get("t", []))
+    rows = [f"{'pass':>4} {'action':8} {'s from':>6} {'s to':>6} {'t start':>7} {'t end':>7} {'cycles':>6} "
+            f"{'jams':>4} {'gave up':>7} {'depth mm':>8} {'radial mm':>9} {'misal deg':>9}"]
+    n = 0
+    for r in op["log"]:
+        if r["action"] == "pause":
+            continue
+        n += 1
+        cyc = int(np.sum(turns <= r["t_end"] + 1e-9)) if r["t_end"] is not None else 0
+        depth = rad = mis = float("nan")
+        if tt.size and r["t_end"] is not None:
+            i = int(np.argmin(np.abs(tt - r["t_end"])))
+            depth, rad, mis = tr["depth"][i] * 1e3, tr["radial"][i] * 1e3, tr["misalignment_deg"][i]
+        rows.append(f"{n:>4} {r['action']:8} {r['s_start']:6.2f} {r['s_end']:6.2f} {r['t_start']:7.2f} "
+                    f"{r['t_end']:7.2f} {cyc:>6} {r['jams']:>4} {str(r['gave_up']):>7} {depth:8.1f} {rad:9.1f} {mis:9.1f}")
+    return rows
+
+
+def load_demo_skill():
+    spec = importlib.util.spec_from_file_location("demo_skill", ROOT / "examples" / "demo_skill.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--binary", default=str(ROOT / "target" / "release" / "pbd-ctrl"))
+    ap.add_argument("--skill", default=str(ROOT / "out" / "skill.json"))
+    ap.add_argument("--out", default=str(ROOT / "out"))
+    ap.add_argument("--prefix", default=f"pbd/teach-{os.getpid()}")
+    ap.add_argument("--move-time", type=float, default=3.0, help="playback: seconds to reach the skill's start pose")
+    ap.add_argument("--no-speed-pass", action="store_true")
+    a = ap.parse_args(argv)
+    a.binary = str((ROOT / a.binary).resolve()) if not os.path.isabs(a.binary) else a.binary
+    out = pathlib.Path(a.out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    lfo = pathlib.Path(a.skill).resolve()
+    truth = write_truth(out)
+    b = truth["boundaries"]
+
+    try:
+        summary, plant, refined = teach_session(a, out, "teach", lfo, refinement_plan(b), 150.0)
+    except (RuntimeError, subprocess.TimeoutExpired) as e:
+        print(e)
+        print("teach: the refinement session did not run")
+        return 1
+    turns = turn_times(out / "teach.mcap")
+    op = plant["operator"]
+    print(f"teach: refinement session: {plant['sim_time']:.1f} s simulated, {summary['teach']['cycles']} cycles "
+          f"({summary['teach']['handovers']} re-encoded DMPs taken over), operator passes {op['passes']}, jams "
+          f"{op['jams']}, retries {op['retries']}, peak force {op['peak_force']} N, peak moment {op['peak_moment']} N m")
+    for row in pass_table(plant, turns):
+        print("  " + row)
+    ins = plant["insertion"]
+    print(f"teach: at the end of the session (ground truth): depth ratio {ins['depth_ratio']:.2f}, misalignment "
+          f"{ins['misalignment_deg']:.1f} deg, latched {plant['latched']}, seat {plant['seat']['success']}")
+
+    final = refined
+    if not a.no_speed_pass:
+        try:
+            s2, p2, final = teach_session(a, out, "speed", refined, speed_plan(b), 60.0)
+            o2 = p2["operator"]
+            r = o2["log"][1] if len(o2["log"]) > 1 else o2["log"][-1]
+            print(f"teach: speed pass on the refined skill: {p2['sim_time']:.1f} s simulated, progress "
+                  f"{r['s_start']:.2f} -> {r['s_end']:.2f} (target {b[3]:.1f}), timed out {r['timed_out']}, cycles "
+                  f"{s2['teach']['cycles']} (turns blend; 0: only nu(x) recorded), insertion {p2['insertion']}, "
+                  f"latched {p2['latched']}")
+        except (RuntimeError, subprocess.TimeoutExpired) as e:
+            print(e)
+            print("teach: the speed pass did not run")
+            return 1
+    sk_final = json.loads(final.read_text())
+    print(f"teach: refined skill {final} (refinement cycles {sk_final['refinement'].get('cycles')}, "
+          f"nu profile {'recorded' if sk_final['refinement'].get('nu') else 'none'})")
+
+    e0, e1 = insertion_errors(lfo, truth), insertion_errors(final, truth)
+    print("teach: path error against ground truth at the insertion points (per-arm TCP: left mm / deg, right mm / deg)")
+    for name, s in (("relative", S_REL), ("absolute", S_ABS)):
+        a0, a1 = e0[name], e1[name]
+        print(f"  {name} insertion (s = {s}): LfO {a0[0]:5.1f} mm {a0[1]:5.1f} deg / {a0[2]:5.1f} mm {a0[3]:5.1f} deg;"
+              f"  refined {a1[0]:5.1f} mm {a1[1]:5.1f} deg / {a1[2]:5.1f} mm {a1[3]:5.1f} deg")
+
+    ds = load_demo_skill()
+    model = dmp.BimanualDmp.from_json(json.dumps(sk_final["dmp"]))
+    t_ins = next(sg["t_end"] for sg in sk_final["segments"] if sg["label"] == "relative insertion")
+    try:
+        first, fgt = ds.play(a, final, sk_final, model, out, "refined_insertion", t_ins + 0.3)
+        whole, wgt = ds.play(a, final, sk_final, model, out, "refined_full", model.tau + 1.0)
+    except RuntimeError as e:
+        print(e)
+        print("teach: playback did not run")
+        return 1
+    i1 = fgt["insertion"]
+    print(f"playback: refined skill to the end of its relative insertion: depth ratio {i1['depth_ratio']:.2f}, "
+          f"misalignment {i1['misalignment_deg']:.1f} deg, success {i1['success']}, tracking rms "
+          f"{first['tracking_rms_mm']:.1f} mm, peak contact {fgt['peak_contact_force']}")
+    i2, seat = wgt["insertion"], wgt["seat"]
+    print(f"playback: whole refined skill: insertion success {i2['success']} (depth ratio {i2['depth_ratio']:.2f}, "
+          f"misalignment {i2['misalignment_deg']:.1f} deg), latched {wgt['latched']}, seat success {seat['success']} "
+          f"(height error {seat['height_error'] * 1e3:.1f} mm, lateral {seat['lateral_error'] * 1e3:.1f} mm), faults "
+          f"{whole['faults']}")
+    ok = i2["success"] and seat["success"]
+    print(f"teach: the refined skill {'assembles' if ok else 'does not assemble yet'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
