@@ -105,17 +105,43 @@ impl NominalPath {
         Ok(BimanualDmp::fit(*settings, &self.times, &samples)?)
     }
 
-    /// Blends the recorded poses (index, pose) into the path (eq. 19-20); returns how many
-    /// samples changed.
-    pub fn blend_in(&mut self, recorded: &[(usize, CoopPose)], zeta: f64) -> usize {
-        let mut n = 0;
+    /// Blends the recorded poses (index, pose) into the path (eq. 19-20) with weight `zeta`;
+    /// a sample recorded twice counts with its last pose. Where a contiguous recorded stretch
+    /// ends inside the path the weight ramps from `zeta / (taper + 1)` up to `zeta` over
+    /// `taper` samples, so the blend leaves no kink (and no bent tangent) at its ends. Returns
+    /// how many samples changed.
+    pub fn blend_in(&mut self, recorded: &[(usize, CoopPose)], zeta: f64, taper: usize) -> usize {
+        let n = self.poses.len();
+        let mut last: Vec<Option<CoopPose>> = vec![None; n];
         for (k, pose) in recorded {
-            if let Some(nominal) = self.poses.get_mut(*k) {
-                *nominal = blend(nominal, pose, zeta);
-                n += 1;
+            if *k < n {
+                last[*k] = Some(*pose);
             }
         }
-        n
+        let mut changed = 0;
+        let mut k = 0;
+        while k < n {
+            if last[k].is_none() {
+                k += 1;
+                continue;
+            }
+            let a = k;
+            while k < n && last[k].is_some() {
+                k += 1;
+            }
+            let b = k - 1; // the stretch [a, b]
+            for j in a..=b {
+                let from_start = if a == 0 { usize::MAX } else { j - a };
+                let to_end = if b == n - 1 { usize::MAX } else { b - j };
+                let ramp = ((from_start.min(to_end).saturating_add(1)) as f64 / (taper + 1) as f64)
+                    .min(1.0);
+                if let Some(pose) = &last[j] {
+                    self.poses[j] = blend(&self.poses[j], pose, zeta * ramp);
+                    changed += 1;
+                }
+            }
+        }
+        changed
     }
 }
 
@@ -551,6 +577,35 @@ mod tests {
             ..Default::default()
         })
         .is_err());
+    }
+
+    #[test]
+    fn blend_in_tapers_inside_the_path_only() {
+        let poses: Vec<CoopPose> = (0..20).map(|k| pose(0.4 + 0.001 * k as f64, 0.0)).collect();
+        let mut path = NominalPath {
+            times: (0..20).map(|k| k as f64 * 0.01).collect(),
+            phases: vec![1.0; 20],
+            poses: poses.clone(),
+        };
+        // samples 0..=9 pushed 1 cm along z; the stretch starts at the path's start
+        let rec: Vec<(usize, CoopPose)> = (0..10)
+            .map(|k| {
+                let mut p = poses[k];
+                p.p_a.z += 0.01;
+                (k, p)
+            })
+            .collect();
+        assert_eq!(path.blend_in(&rec, 0.8, 3), 10);
+        let dz = |k: usize| path.poses[k].p_a.z - poses[k].p_a.z;
+        assert!(
+            (dz(0) - 0.008).abs() < 1e-12,
+            "no taper at the path's start"
+        );
+        assert!((dz(6) - 0.008).abs() < 1e-12);
+        // the stretch ends at 9 inside the path: 1/4, 2/4, 3/4 of zeta on 9, 8, 7
+        assert!((dz(9) - 0.002).abs() < 1e-12 && (dz(8) - 0.004).abs() < 1e-12);
+        assert!((dz(7) - 0.006).abs() < 1e-12);
+        assert!(dz(10).abs() < 1e-15);
     }
 
     #[test]

@@ -414,6 +414,12 @@ pub struct TeachConfig {
     pub nu_filter_s: f64,
     /// Eq. 19-20 blend weight `zeta` in [0, 1] (paper: 0.8).
     pub zeta: f64,
+    /// Samples over which the blend weight ramps up from 0 to `zeta` where a recorded stretch
+    /// ends inside the path (no kink at its ends), 0..=1000.
+    pub blend_taper: usize,
+    /// Nominal samples a stretch must cross before a change of direction counts as a cycle
+    /// (a shorter flicker is blended with the next stretch), 1..=1000.
+    pub min_turn_samples: usize,
     /// Ticks from a turn to the hand-over of its re-encoded DMP in lockstep (the loop waits for
     /// the worker there, so runs are bit-identical), 1..=100000; paced mode takes it as soon as
     /// it is ready.
@@ -451,6 +457,8 @@ impl Default for TeachConfig {
             turn_nu: 0.2,
             nu_filter_s: 0.03,
             zeta: 0.8,
+            blend_taper: 10,
+            min_turn_samples: 5,
             handover_ticks: 20,
             sample_rate: 100.0,
             tangent_min_step: 0.03,
@@ -495,6 +503,18 @@ impl TeachConfig {
             return bad(
                 "window",
                 format!("must be in 1..=4096, got {}", self.window),
+            );
+        }
+        if self.blend_taper > 1000 {
+            return bad(
+                "blend_taper",
+                format!("must be in 0..=1000, got {}", self.blend_taper),
+            );
+        }
+        if !(1..=1000).contains(&self.min_turn_samples) {
+            return bad(
+                "min_turn_samples",
+                format!("must be in 1..=1000, got {}", self.min_turn_samples),
             );
         }
         if !(1..=100_000).contains(&self.handover_ticks) {

@@ -12,12 +12,15 @@
 //! moves ([`pbd_learn::refine::tangents`]).
 //!
 //! Each time the phase crosses a nominal sample the actual absolute/relative pose is recorded
-//! for it, with the deflection along `t` and `s` removed (a push along the path moves the
-//! phase, eq. 18; only the push across it deforms the path), together with `nu`, the measured
+//! for it, with the positional deflection along each task's part of `t` removed (a push along
+//! the path moves the phase, eq. 18; only the push across it deforms the path; orientations are
+//! kept whole, a learned rotation may be the error being corrected), together with `nu`, the measured
 //! absolute/relative wrench (eq. 21-24 from both wrist F/T readings, payload weight removed)
 //! and the environment stiffness estimate (eq. 25, [`pbd_learn::refine::StiffnessEstimator`]
 //! on the absolute and relative positions). At every change of direction the stretch recorded
-//! since the previous change is blended into the nominal (eq. 19-20, per arm, `zeta`) and
+//! since the previous change (at least `min_turn_samples` of them: a shorter flicker of the
+//! push is no pass) is blended into the nominal (eq. 19-20, per arm, `zeta`, tapered over
+//! `blend_taper` samples where the stretch ends inside the path, so it leaves no kink) and
 //! re-encoded into forward and reverse DMPs by a worker thread; the new DMP replaces the old
 //! one between two ticks and continues from the current DMP state (same phase, pose and
 //! velocity: no jump in the reference), and the old one travels back to the worker to be
@@ -126,6 +129,8 @@ pub struct Teach {
     nu: f64,
     direction: i8,
     cycle: u32,
+    /// Samples crossed since the last turn.
+    since_turn: usize,
     last_index: Option<usize>,
     estimators: [StiffnessEstimator; 2],
     sigma: [f64; 6],
@@ -210,6 +215,7 @@ impl Teach {
             skill,
             path,
             zeta: cfg.zeta,
+            taper: cfg.blend_taper,
             tangent_min_step: cfg.tangent_min_step,
             profiles: Profiles {
                 nu: vec![None; n],
@@ -233,6 +239,7 @@ impl Teach {
             nu: 0.0,
             direction: 0,
             cycle: 0,
+            since_turn: 0,
             last_index: None,
             estimators,
             sigma: [0.0; 6],
@@ -417,7 +424,9 @@ impl Teach {
             0
         };
         if d != 0 && d != self.direction {
-            if self.direction != 0 {
+            // a stretch shorter than `min_turn_samples` is no pass: it is blended with the next
+            if self.direction != 0 && self.since_turn >= self.cfg.min_turn_samples {
+                self.since_turn = 0;
                 self.cycle += 1;
                 turned = Some(self.cycle);
                 if self.n_due < MAX_PENDING
@@ -480,6 +489,7 @@ impl Teach {
                 if self.to_worker.push(ToWorker::Sample(sample)).is_err() {
                     self.dropped += 1;
                 }
+                self.since_turn += 1;
             }
             self.last_index = Some(k);
         }
@@ -546,37 +556,28 @@ impl Drop for Teach {
     }
 }
 
-/// `actual` with its deviation from `reference` along the path directions removed: position
-/// along the 6-D tangent `t`, rotation along the 6-D axis `s` (both from `dir`).
+/// `actual` with its positional deviation from `reference` along the path removed, per task:
+/// the absolute deviation loses its component along the absolute part of the tangent, the
+/// relative one along the relative part (a push along the path moves the phase, eq. 18; it
+/// must not stretch the path). A task that does not move at this point keeps its whole
+/// deviation, and so do the orientations: a learned rotation can be the very error the
+/// operator corrects, so a correction along the rotation axis is kept.
 fn without_along_path(actual: &CoopPose, reference: &CoopPose, dir: &[f64; 12]) -> CoopPose {
-    let mut d = [0.0; 6];
-    let dp = [actual.p_a - reference.p_a, actual.p_r - reference.p_r];
-    let dw = [
-        rotation_error(&actual.q_a, &reference.q_a),
-        rotation_error(&actual.q_r, &reference.q_r),
-    ];
-    for i in 0..3 {
-        d[i] = dp[0][i];
-        d[3 + i] = dp[1][i];
-    }
-    let mut r = [0.0; 6];
-    for i in 0..3 {
-        r[i] = dw[0][i];
-        r[3 + i] = dw[1][i];
-    }
-    let project = |v: &mut [f64; 6], u: &[f64]| {
-        let along: f64 = v.iter().zip(u).map(|(a, b)| a * b).sum();
-        for (x, ui) in v.iter_mut().zip(u) {
-            *x -= along * ui;
+    let remove = |d: Vector3<f64>, t: Vector3<f64>| {
+        let n = t.norm();
+        if n > 0.2 {
+            let u = t / n;
+            d - u * d.dot(&u)
+        } else {
+            d
         }
     };
-    project(&mut d, &dir[..6]);
-    project(&mut r, &dir[6..]);
+    let t_a = Vector3::new(dir[0], dir[1], dir[2]);
+    let t_r = Vector3::new(dir[3], dir[4], dir[5]);
     CoopPose {
-        p_a: reference.p_a + Vector3::new(d[0], d[1], d[2]),
-        q_a: Quat::from_rotation_vector(&Vector3::new(r[0], r[1], r[2])) * reference.q_a,
-        p_r: reference.p_r + Vector3::new(d[3], d[4], d[5]),
-        q_r: Quat::from_rotation_vector(&Vector3::new(r[3], r[4], r[5])) * reference.q_r,
+        p_a: reference.p_a + remove(actual.p_a - reference.p_a, t_a),
+        p_r: reference.p_r + remove(actual.p_r - reference.p_r, t_r),
+        ..*actual
     }
 }
 
@@ -585,6 +586,7 @@ struct Worker {
     skill: Skill,
     path: NominalPath,
     zeta: f64,
+    taper: usize,
     tangent_min_step: f64,
     profiles: Profiles,
     /// Samples recorded since the last turn.
@@ -612,7 +614,7 @@ impl Worker {
                 }
                 Ok(ToWorker::Turn { cycle }) => {
                     let t0 = Instant::now();
-                    self.path.blend_in(&self.pending, self.zeta);
+                    self.path.blend_in(&self.pending, self.zeta, self.taper);
                     self.pending.clear();
                     self.cycles = cycle;
                     match self.path.encode(self.skill.dmp.settings()) {
