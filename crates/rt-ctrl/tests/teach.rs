@@ -10,9 +10,9 @@ use std::cell::Cell;
 
 use nalgebra::{DVector, Vector3};
 use pbd_dualarm::{
-    bias_forces, cooperative_jacobians, crba, force_map_inverse, Data, Model, Vector12,
+    arms_from_absolute_relative, bias_forces, cooperative_jacobians, crba, Data, Model, Vector12,
 };
-use pbd_learn::refine::{phase_index, tangents, NominalPath};
+use pbd_learn::refine::{phase_index, NominalPath};
 use pbd_rt_ctrl::config::Config;
 use pbd_rt_ctrl::controller::{Controller, Events, DEFAULT_URDF, WIRE_JOINTS};
 use pbd_rt_ctrl::logger::{EventKind, ReferenceSample};
@@ -63,7 +63,8 @@ fn repo(path: &str) -> std::path::PathBuf {
 }
 
 /// The robot (the controller's own model, with the plant's armature) integrated by
-/// semi-implicit Euler, pushed at both TCPs by an extended wrench `f_push` (env on robot).
+/// semi-implicit Euler, pushed at both TCPs by pure forces `f_push` (left, right; world, env on
+/// robot), as an operator pushing the wrists.
 struct MiniPlant {
     model: Model,
     data: Data,
@@ -88,11 +89,12 @@ impl MiniPlant {
         st
     }
 
-    fn step(&mut self, cmd: &PlantCommand, f_push: &Vector12) {
+    fn step(&mut self, cmd: &PlantCommand, f_push: &[Vector3<f64>; 2]) {
         let n = self.model.nv();
         cooperative_jacobians(&self.model, &mut self.data, &self.q).unwrap();
-        let [a1, a2] = self.data.coop.arm_pose;
-        let f_tcp = force_map_inverse(&a1, &a2, f_push);
+        let mut f_tcp = Vector12::zeros();
+        f_tcp.fixed_rows_mut::<3>(0).copy_from(&f_push[0]);
+        f_tcp.fixed_rows_mut::<3>(6).copy_from(&f_push[1]);
         let tau_ext: DVector<f64> =
             self.data.coop.j_tcp.transpose() * DVector::from_column_slice(f_tcp.as_slice());
         crba(&self.model, &mut self.data, &self.q).unwrap();
@@ -154,7 +156,7 @@ fn push_forward_turn_blend_handover_and_save() {
 
     // the path directions the controller uses (same function, same grid)
     let path = NominalPath::sample(&skill.dmp, cfg.teach.sample_rate).unwrap();
-    let dirs = tangents(&path.poses, [cfg.teach.tangent_min_step; 2]);
+    let arms: Vec<_> = path.poses.iter().map(arms_from_absolute_relative).collect();
     let alpha = skill.dmp.settings().alpha_x;
 
     let perm: Vec<usize> = WIRE_JOINTS
@@ -181,7 +183,7 @@ fn push_forward_turn_blend_handover_and_save() {
     let mut handovers = Vec::new();
     let mut refs: Vec<ReferenceSample> = Vec::new();
     // approach (0.2 s + 0.5 s settle), push forward 1.5 s, push back 1.0 s
-    let phases = [(0.8, 0.0), (1.5, 15.0), (1.5, -15.0)];
+    let phases = [(0.8, 0.0), (1.5, 12.0), (1.5, -12.0)];
     for (duration, push) in phases {
         for _ in 0..(duration / DT) as usize {
             let st = plant.state(seq);
@@ -195,14 +197,20 @@ fn push_forward_turn_blend_handover_and_save() {
                 }
             }
             events.clear();
+            // each hand pushed along its own motion on the nominal path, over the next 3 cm
+            // (the chord the controller's tangent uses: the learned path wiggles at its start)
             let k = phase_index(reference.phase, alpha, path.poses.len());
-            let t = dirs[k];
-            let mut f = Vector12::zeros();
-            for i in 0..3 {
-                f[i] = push * t[i];
-                f[6 + i] = push * t[3 + i];
-            }
-            plant.step(&cmd, &f);
+            let chord = |j: usize| {
+                let (b, a) = (&arms[j], &arms[k]);
+                [b.0.p - a.0.p, b.1.p - a.1.p]
+            };
+            let norm = |d: &[Vector3<f64>; 2]| (d[0].norm_squared() + d[1].norm_squared()).sqrt();
+            let j = (k + 1..arms.len())
+                .find(|&j| norm(&chord(j)) >= cfg.teach.tangent_min_step)
+                .unwrap_or(arms.len() - 1);
+            let d = chord(j);
+            let n = norm(&d).max(1e-9);
+            plant.step(&cmd, &[d[0] * (push / n), d[1] * (push / n)]);
             refs.push(reference);
             seq += 1;
         }
