@@ -8,7 +8,7 @@ import uuid
 import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-CRATE = os.path.join(REPO, "crates", "rt-ctrl")
+CRATES = os.path.join(REPO, "crates")
 
 
 def _binary_path() -> str:
@@ -17,17 +17,20 @@ def _binary_path() -> str:
 
 
 def _newest_source_mtime() -> float:
-    newest = os.path.getmtime(os.path.join(CRATE, "Cargo.toml"))
-    for root, _, files in os.walk(os.path.join(CRATE, "src")):
-        for f in files:
-            newest = max(newest, os.path.getmtime(os.path.join(root, f)))
+    """Newest source of any crate pbd-ctrl is built from (rt-ctrl and the crates it uses)."""
+    newest = os.path.getmtime(os.path.join(REPO, "Cargo.lock"))
+    for crate in os.listdir(CRATES):
+        newest = max(newest, os.path.getmtime(os.path.join(CRATES, crate, "Cargo.toml")))
+        for root, _, files in os.walk(os.path.join(CRATES, crate, "src")):
+            for f in files:
+                newest = max(newest, os.path.getmtime(os.path.join(root, f)))
     return newest
 
 
 @pytest.fixture(scope="session")
 def pbd_ctrl() -> str:
     """Path of the release `pbd-ctrl` binary; runs `cargo build --release -p pbd-rt-ctrl` when
-    the binary is missing or older than the crate's sources."""
+    the binary is missing or older than the sources of any workspace crate."""
     path = _binary_path()
     if not os.path.exists(path) or os.path.getmtime(path) < _newest_source_mtime():
         subprocess.run(["cargo", "build", "--release", "-p", "pbd-rt-ctrl"], cwd=REPO, check=True)
