@@ -107,10 +107,13 @@ impl NominalPath {
 
     /// Blends the recorded poses (index, pose) into the path (eq. 19-20) with weight `zeta`;
     /// a sample recorded twice counts with its last pose. Where a contiguous recorded stretch
-    /// ends inside the path the weight ramps from `zeta / (taper + 1)` up to `zeta` over
-    /// `taper` samples, so the blend leaves no kink (and no bent tangent) at its ends. Returns
-    /// how many samples changed.
-    pub fn blend_in(&mut self, recorded: &[(usize, CoopPose)], zeta: f64, taper: usize) -> usize {
+    /// ends inside the path, its correction there (each arm's shift and turn) carries on past
+    /// the end over `extend` samples and then fades out over `extend` more (a raised cosine),
+    /// so the path leaves the stretch without a kink and keeps its corrected direction: the
+    /// part of an insertion the operator could not reach yet follows the corrected mouth
+    /// instead of heading for the walls. Samples of other stretches are not touched by that.
+    /// Returns how many samples changed.
+    pub fn blend_in(&mut self, recorded: &[(usize, CoopPose)], zeta: f64, extend: usize) -> usize {
         let n = self.poses.len();
         let mut last: Vec<Option<CoopPose>> = vec![None; n];
         for (k, pose) in recorded {
@@ -118,7 +121,23 @@ impl NominalPath {
                 last[*k] = Some(*pose);
             }
         }
+        let before = self.poses.clone();
         let mut changed = 0;
+        for k in 0..n {
+            if let Some(pose) = &last[k] {
+                self.poses[k] = blend(&self.poses[k], pose, zeta);
+                changed += 1;
+            }
+        }
+        // carry each stretch's end corrections past its ends
+        let weight = |d: usize| {
+            if d <= extend {
+                1.0
+            } else {
+                let u = (d - extend) as f64 / extend.max(1) as f64;
+                0.5 * (1.0 + (std::f64::consts::PI * u.min(1.0)).cos())
+            }
+        };
         let mut k = 0;
         while k < n {
             if last[k].is_none() {
@@ -129,20 +148,42 @@ impl NominalPath {
             while k < n && last[k].is_some() {
                 k += 1;
             }
-            let b = k - 1; // the stretch [a, b]
-            for j in a..=b {
-                let from_start = if a == 0 { usize::MAX } else { j - a };
-                let to_end = if b == n - 1 { usize::MAX } else { b - j };
-                let ramp = ((from_start.min(to_end).saturating_add(1)) as f64 / (taper + 1) as f64)
-                    .min(1.0);
-                if let Some(pose) = &last[j] {
-                    self.poses[j] = blend(&self.poses[j], pose, zeta * ramp);
+            let b = k - 1;
+            for (end, step) in [(a, -1i64), (b, 1i64)] {
+                let (c1, c2) = arm_correction(&before[end], &self.poses[end]);
+                for d in 1..=2 * extend {
+                    let j = end as i64 + step * d as i64;
+                    if j < 0 || j >= n as i64 || last[j as usize].is_some() {
+                        break;
+                    }
+                    let j = j as usize;
+                    self.poses[j] = apply_correction(&self.poses[j], &c1, &c2, weight(d));
                     changed += 1;
                 }
             }
         }
         changed
     }
+}
+
+/// Each arm's shift and turn (rotation vector) from `from` to `to` (world axes).
+type ArmCorrection = (Vector3<f64>, Vector3<f64>);
+
+fn arm_correction(from: &CoopPose, to: &CoopPose) -> (ArmCorrection, ArmCorrection) {
+    let (f1, f2) = arms_from_absolute_relative(from);
+    let (t1, t2) = arms_from_absolute_relative(to);
+    (
+        (t1.p - f1.p, rotation_error(&t1.q, &f1.q)),
+        (t2.p - f2.p, rotation_error(&t2.q, &f2.q)),
+    )
+}
+
+fn apply_correction(c: &CoopPose, c1: &ArmCorrection, c2: &ArmCorrection, w: f64) -> CoopPose {
+    let (a1, a2) = arms_from_absolute_relative(c);
+    let moved = |a: &Pose, k: &ArmCorrection| {
+        Pose::new(a.p + k.0 * w, Quat::from_rotation_vector(&(k.1 * w)) * a.q)
+    };
+    absolute_relative_near(&moved(&a1, c1), &moved(&a2, c2), &c.q_a)
 }
 
 /// Index of phase `x` on `n` samples uniform in time from `x = 1` to `x = exp(-alpha_x)`.
@@ -580,11 +621,11 @@ mod tests {
     }
 
     #[test]
-    fn blend_in_tapers_inside_the_path_only() {
-        let poses: Vec<CoopPose> = (0..20).map(|k| pose(0.4 + 0.001 * k as f64, 0.0)).collect();
+    fn blend_in_carries_the_correction_past_a_stretch_end() {
+        let poses: Vec<CoopPose> = (0..30).map(|k| pose(0.4 + 0.001 * k as f64, 0.0)).collect();
         let mut path = NominalPath {
-            times: (0..20).map(|k| k as f64 * 0.01).collect(),
-            phases: vec![1.0; 20],
+            times: (0..30).map(|k| k as f64 * 0.01).collect(),
+            phases: vec![1.0; 30],
             poses: poses.clone(),
         };
         // samples 0..=9 pushed 1 cm along z; the stretch starts at the path's start
@@ -595,17 +636,18 @@ mod tests {
                 (k, p)
             })
             .collect();
-        assert_eq!(path.blend_in(&rec, 0.8, 3), 10);
+        assert_eq!(path.blend_in(&rec, 0.8, 4), 18);
         let dz = |k: usize| path.poses[k].p_a.z - poses[k].p_a.z;
-        assert!(
-            (dz(0) - 0.008).abs() < 1e-12,
-            "no taper at the path's start"
-        );
-        assert!((dz(6) - 0.008).abs() < 1e-12);
-        // the stretch ends at 9 inside the path: 1/4, 2/4, 3/4 of zeta on 9, 8, 7
-        assert!((dz(9) - 0.002).abs() < 1e-12 && (dz(8) - 0.004).abs() < 1e-12);
-        assert!((dz(7) - 0.006).abs() < 1e-12);
-        assert!(dz(10).abs() < 1e-15);
+        for k in 0..=13 {
+            // the stretch, then its end correction carried on for 4 samples
+            assert!((dz(k) - 0.008).abs() < 1e-12, "{k}: {}", dz(k));
+        }
+        // then a raised-cosine fade over 4 samples, then untouched
+        assert!((dz(15) - 0.004).abs() < 1e-12, "{}", dz(15));
+        assert!(dz(14) < 0.008 && dz(14) > dz(15) && dz(16) < dz(15) && dz(17) < 1e-12);
+        assert!(dz(18).abs() < 1e-15 && dz(29).abs() < 1e-15);
+        // x moved with the path: only z changed
+        assert!((path.poses[20].p_a - poses[20].p_a).norm() < 1e-15);
     }
 
     #[test]

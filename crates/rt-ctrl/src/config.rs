@@ -414,9 +414,10 @@ pub struct TeachConfig {
     pub nu_filter_s: f64,
     /// Eq. 19-20 blend weight `zeta` in [0, 1] (paper: 0.8).
     pub zeta: f64,
-    /// Samples over which the blend weight ramps up from 0 to `zeta` where a recorded stretch
-    /// ends inside the path (no kink at its ends), 0..=1000.
-    pub blend_taper: usize,
+    /// Samples past the end of a recorded stretch (inside the path) over which its end
+    /// correction carries on, then fades over as many (no kink; the unreached rest of an
+    /// insertion follows the corrected part), 0..=1000.
+    pub blend_extend: usize,
     /// Nominal samples a stretch must cross before a change of direction counts as a cycle
     /// (a shorter flicker is blended with the next stretch), 1..=1000.
     pub min_turn_samples: usize,
@@ -457,7 +458,7 @@ impl Default for TeachConfig {
             turn_nu: 0.2,
             nu_filter_s: 0.03,
             zeta: 0.8,
-            blend_taper: 10,
+            blend_extend: 50,
             min_turn_samples: 5,
             handover_ticks: 20,
             sample_rate: 100.0,
@@ -505,10 +506,10 @@ impl TeachConfig {
                 format!("must be in 1..=4096, got {}", self.window),
             );
         }
-        if self.blend_taper > 1000 {
+        if self.blend_extend > 1000 {
             return bad(
-                "blend_taper",
-                format!("must be in 0..=1000, got {}", self.blend_taper),
+                "blend_extend",
+                format!("must be in 0..=1000, got {}", self.blend_extend),
             );
         }
         if !(1..=1000).contains(&self.min_turn_samples) {

@@ -19,8 +19,10 @@
 //! and the environment stiffness estimate (eq. 25, [`pbd_learn::refine::StiffnessEstimator`]
 //! on the absolute and relative positions). At every change of direction the stretch recorded
 //! since the previous change (at least `min_turn_samples` of them: a shorter flicker of the
-//! push is no pass) is blended into the nominal (eq. 19-20, per arm, `zeta`, tapered over
-//! `blend_taper` samples where the stretch ends inside the path, so it leaves no kink) and
+//! push is no pass) is blended into the nominal (eq. 19-20, per arm, `zeta`; where the stretch
+//! ends inside the path its end correction carries on for `blend_extend` samples and fades
+//! over as many, so the path has no kink and the unreached rest of an insertion follows the
+//! corrected mouth) and
 //! re-encoded into forward and reverse DMPs by a worker thread; the new DMP replaces the old
 //! one between two ticks and continues from the current DMP state (same phase, pose and
 //! velocity: no jump in the reference), and the old one travels back to the worker to be
@@ -215,7 +217,7 @@ impl Teach {
             skill,
             path,
             zeta: cfg.zeta,
-            taper: cfg.blend_taper,
+            extend: cfg.blend_extend,
             tangent_min_step: cfg.tangent_min_step,
             profiles: Profiles {
                 nu: vec![None; n],
@@ -586,7 +588,7 @@ struct Worker {
     skill: Skill,
     path: NominalPath,
     zeta: f64,
-    taper: usize,
+    extend: usize,
     tangent_min_step: f64,
     profiles: Profiles,
     /// Samples recorded since the last turn.
@@ -614,7 +616,7 @@ impl Worker {
                 }
                 Ok(ToWorker::Turn { cycle }) => {
                     let t0 = Instant::now();
-                    self.path.blend_in(&self.pending, self.zeta, self.taper);
+                    self.path.blend_in(&self.pending, self.zeta, self.extend);
                     self.pending.clear();
                     self.cycles = cycle;
                     match self.path.encode(self.skill.dmp.settings()) {
