@@ -3,7 +3,7 @@
     python -m pbd_sim --prefix pbd/run1 --duration 5 [--spin] [--viewer]
                       [--operator profile.json] [--no-grasp] [--timeout 2.0] [--json out.json]
                       [--teach-plan plan.json --truth-path path.json [--stop-when-done]]
-                      [--fixture-stiffness 2000|20000|none]
+                      [--fixture-stiffness 2000|20000|none] [--fixture-trace]
 
 Start the controller first or after (the plant waits ``--connect-timeout`` seconds for its
 ports), e.g. ``target/release/pbd-ctrl echo-hold --prefix pbd/run1``. The operator profile is
@@ -49,6 +49,29 @@ def _stiffness(text: str) -> float | None:
     return v
 
 
+class FixtureTrace:
+    """Ground truth of the calibration fixture every ``every`` ticks: time, plate displacement
+    [m], tube-plate contact force [N], both TCP positions [m] (for the effective stiffness the
+    controller's estimator should find)."""
+
+    def __init__(self, every: int = 10):
+        self.every = every
+        self.k = 0
+        self.rows: dict[str, list] = {"t": [], "displacement": [], "contact_force": [], "tcp_left": [], "tcp_right": []}
+
+    def __call__(self, plant: Plant, _cmd) -> None:
+        self.k += 1
+        if self.k % self.every:
+            return
+        fx = plant.fixture()
+        d = plant.data
+        self.rows["t"].append(round(plant.time, 6))
+        self.rows["displacement"].append(fx.displacement)
+        self.rows["contact_force"].append(fx.contact_force)
+        self.rows["tcp_left"].append(d.xpos[plant.tcp_body["left"]].tolist())
+        self.rows["tcp_right"].append(d.xpos[plant.tcp_body["right"]].tolist())
+
+
 class ViewerHook:
     """Syncs the passive viewer every ``every`` ticks; the mouse perturbation it writes into
     ``xfrc_applied`` is kept as the base on which the plant adds the operator wrenches."""
@@ -87,6 +110,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--teach-plan", help="teaching operator plan JSON (needs --truth-path)")
     ap.add_argument("--truth-path", help="truth path JSON of the teaching operator (needs --teach-plan)")
     ap.add_argument("--stop-when-done", action="store_true", help="end the run when the teaching plan is done")
+    ap.add_argument("--fixture-trace", action="store_true",
+                    help="record the fixture's ground truth every 5 ms into the summary (fixture_trace)")
     ap.add_argument("--fixture-stiffness", type=_stiffness, default=FIXTURE_STIFFNESS_SOFT,
                     help="calibration fixture spring [N/m] (2000 soft, 20000 stiff) or none")
     a = ap.parse_args(argv)
@@ -110,21 +135,25 @@ def main(argv: list[str] | None = None) -> int:
     cfg = PlantConfig(grasped=(False, False) if a.no_grasp else (True, True), fixture_stiffness=a.fixture_stiffness)
     plant = Plant(cfg, operator=operator)
     ep = PlantEndpoint(a.prefix, spin=a.spin)
-    hook = ViewerHook(plant) if a.viewer else None
+    hooks = [ViewerHook(plant)] if a.viewer else []
+    trace = FixtureTrace() if a.fixture_trace and plant.fixture() is not None else None
+    if trace is not None:
+        hooks.append(trace)
     if a.stop_when_done:
-        viewer_hook = hook
-
-        def hook(plant, cmd):
-            if viewer_hook is not None:
-                viewer_hook(plant, cmd)
+        def stop_when_done(plant, cmd):
             if teacher.done:
                 raise OperatorDone()
+        hooks.append(stop_when_done)
+
+    def hook(plant, cmd):
+        for h in hooks:
+            h(plant, cmd)
     ticks = int(round(a.duration / plant.model.opt.timestep))
     error = None
     stats = None
     try:
         ep.wait_for_controller(a.connect_timeout)
-        stats = run_lockstep(plant, ep, ticks, timeout=a.timeout, on_tick=hook)
+        stats = run_lockstep(plant, ep, ticks, timeout=a.timeout, on_tick=hook if hooks else None)
     except OperatorDone:
         pass
     except (SequenceError, TimeoutError, KeyboardInterrupt) as e:
@@ -153,6 +182,8 @@ def main(argv: list[str] | None = None) -> int:
     }
     fx = plant.fixture()
     summary["fixture"] = None if fx is None else fx.as_dict()
+    if trace is not None:
+        summary["fixture_trace"] = trace.rows
     if teacher is not None:
         summary["operator"] = teacher.summary()
     line = json.dumps(summary)

@@ -273,7 +273,7 @@ impl Default for EstimatorSettings {
             alpha_s: 0.95,
             window: 40,
             contact_force: 2.0,
-            min_displacement: 1e-4,
+            min_displacement: 1e-6,
         }
     }
 }

@@ -1,0 +1,208 @@
+"""Kinesthetic refinement benchmark (paper section III): the simulated teacher refines the LfO
+skill of several demonstration sets, and the environment-stiffness estimator (eq. 25) is
+checked against the calibration fixture's known springs.
+
+    .venv/bin/python bench/refinement.py [--seeds 1 2 ...] [--binary target/release/pbd-ctrl]
+
+1. **Fixture** (both documented settings, 2 and 20 kN/m): a short skill moves the right hand
+   (tube B) towards the spring-loaded plate of the scene; the simulated operator pushes B's
+   back end into the plate along world -y. The controller's estimate of the absolute stiffness
+   along y (`sigma`, logged on `/pbd/reference`) is compared with the ground truth of the
+   effective stiffness the paper's eq. 25 describes (plate spring, contact and grasp in
+   series): the slope of the plate's contact force over the true `p_a` while pressed (for a
+   spring `k` on one hand while the other stands still that is `2 k` minus the series
+   compliance; both are printed). `stiffness_error` is the relative error of the estimate
+   (median while the push loads the contact, 30-95 % of the peak force: a static press carries
+   no slope information), `stiffness_settle_ms` the time from contact (measured force > 2 N)
+   until it stays within 10 % for the rest of the loading.
+2. **Refinement** over the seeds: the LfO skill of each synthetic demonstration set, the
+   teaching session of `examples/demo_teach.py`, the refined skill played autonomously;
+   reports passes, cycles, teaching time (simulated), success, path error at both insertion
+   points and the re-encode time.
+
+Ends with one line:
+`passes_to_success=<> cycles=<> teach_time_s=<> success_after_refinement=<k/n>
+insertion_path_error_mm=<> reencode_ms_p99=<> teach_overruns=<> stiffness_error=<>
+stiffness_settle_ms=<>`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import math
+import os
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "sim"))
+
+from pbd import dmp, dualarm, learn, log  # noqa: E402
+from pbd_sim import scene  # noqa: E402
+from pbd_sim.operator import TruthPath  # noqa: E402
+from pbd_sim.plant import Plant, PlantConfig  # noqa: E402
+
+PAYLOAD = ["[payload]", "left_mass = 0.15", "left_com = [0.04, 0.0, 0.0]", "right_mass = 0.12",
+           "right_com = [0.04, 0.0, 0.0]"]
+BACK_END = 0.06  # tube B sticks out this far behind the right TCP (the plant's default hold)
+
+
+def load(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "examples" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def start_tcps():
+    plant = Plant(PlantConfig())
+    d = plant.data
+    return {a: (d.xpos[plant.tcp_body[a]].copy(), d.xquat[plant.tcp_body[a]].copy()) for a in ("left", "right")}
+
+
+def press_path(tcps, depth: float, rate: float = 100.0):
+    """Both TCP poses along the press: the right hand (tube B) moves in front of the plate
+    (minimum jerk, 1.5 s), then straight along the plate's axis (world -y, 1.5 s) to `depth`
+    past the point where B's back end touches the face (negative: before it); the left hand
+    stays."""
+    (p1, q1), (p2, q2) = tcps["left"], tcps["right"]
+    fx = scene.FIXTURE_DEFAULT
+    touch_y = fx.face_point[1] + BACK_END
+    front = np.array([fx.centre[0], touch_y + 0.05, fx.centre[2]])
+    end = np.array([fx.centre[0], touch_y - depth, fx.centre[2]])
+    t = np.arange(0.0, 3.0 + 0.5 / rate, 1.0 / rate)
+    mj = lambda u: 10 * u**3 - 15 * u**4 + 6 * u**5  # noqa: E731
+    s1 = mj(np.clip(t / 1.5, 0.0, 1.0))
+    s2 = mj(np.clip((t - 1.5) / 1.5, 0.0, 1.0))
+    P2 = p2 + np.outer(s1, front - p2) + np.outer(s2, end - front)
+    n = len(t)
+    return t, np.tile(p1, (n, 1)), np.tile(q1, (n, 1)), P2, np.tile(q2, (n, 1))
+
+
+def calibration_skill(base_skill: pathlib.Path, out: pathlib.Path, tcps) -> pathlib.Path:
+    """The LfO skill file with its DMP replaced by the move to just before the plate."""
+    t, p1, q1, p2, q2 = press_path(tcps, -0.005)
+    coop = [dualarm.absolute_relative(p1[k], q1[k], p2[k], q2[k]) for k in range(len(t))]
+    pa, qa, pr, qr = (np.array([c[i] for c in coop]) for i in range(4))
+    model = dmp.BimanualDmp.fit(t, pa, qa, pr, qr)
+    sk = json.loads(base_skill.read_text())
+    sk["dmp"] = json.loads(model.to_json())
+    sk["gripper"] = []
+    path = out / "fixture_skill.json"
+    path.write_text(json.dumps(sk))
+    return path
+
+
+def fixture_run(a, out: pathlib.Path, base_skill: pathlib.Path, k: float) -> dict:
+    tcps = start_tcps()
+    skill = calibration_skill(base_skill, out, tcps)
+    # the operator's picture of the task: the same press, 3 cm on into the plate
+    t, p1, q1, p2, q2 = press_path(tcps, 0.03)
+    truth = out / f"fixture_truth_{int(k)}.json"
+    TruthPath(t, p1, q1, p2, q2).save(str(truth))
+    plan = out / f"fixture_plan_{int(k)}.json"
+    plan.write_text(json.dumps([{"action": "pause", "duration": 3.6},
+                                {"action": "advance", "to": float(t[-1]), "speed": 1.0, "timeout": 6.0},
+                                {"action": "pause", "duration": 0.3}]))
+    mcap = out / f"fixture_{int(k)}.mcap"
+    plant_json = out / f"fixture_plant_{int(k)}.json"
+    scenario = out / f"fixture_{int(k)}.toml"
+    scenario.write_text("\n".join([
+        'mode = "teach"', "[plant]", "duration = 15.0",
+        f'args = ["--json", "{plant_json}", "--teach-plan", "{plan}", "--truth-path", "{truth}", '
+        f'"--stop-when-done", "--fixture-stiffness", "{k}", "--fixture-trace"]',
+        f'prefix = "{a.prefix}-fixture-{int(k)}"', "[log]", f'path = "{mcap}"', *PAYLOAD,
+        "[teach]", f'skill = "{skill}"', "decimation = 2", "window = 100", "alpha_s = 0.98"]) + "\n")
+    p = subprocess.run([a.binary, "run", "--config", str(scenario)], cwd=ROOT, capture_output=True, text=True,
+                       timeout=600)
+    if not plant_json.exists():
+        raise RuntimeError(p.stdout[-2000:] + p.stderr[-2000:])
+    ref = log.read_mcap(str(mcap))["/pbd/reference"]
+    tt, sig, fm = ref["sim_time"], ref["sigma"], ref["f_measured"]
+    gt = json.loads(plant_json.read_text())
+    tr = {key: np.asarray(v) for key, v in gt["fixture_trace"].items()}
+    # ground truth of the effective stiffness along y (eq. 25 in absolute coordinates): the
+    # slope of the plate's contact force over the true p_a while pressed (spring, contact and
+    # grasp compliance in series, as the paper's "effective" stiffness)
+    pressed = tr["contact_force"] > 2.0
+    pa_y = 0.5 * (tr["tcp_left"][:, 1] + tr["tcp_right"][:, 1])
+    loaded = pressed & (tr["contact_force"] > 0.3 * tr["contact_force"].max())
+    slope = np.polyfit(-pa_y[loaded], tr["contact_force"][loaded], 1)[0] if loaded.sum() > 3 else float("nan")
+    force = np.linalg.norm(fm[:, 0:3], axis=1)
+    contact = np.nonzero(force > 2.0)[0]
+    if contact.size == 0:
+        return {"k": k, "error": float("inf"), "settle_ms": float("inf"), "contact": False}
+    c0 = contact[0]
+    # while the push loads the contact (30-95 % of the peak force): the displacement changes
+    # there, which is what a least-squares stiffness needs (a static press carries no
+    # information about the slope)
+    peak = force.max()
+    loading = np.nonzero((force > 0.3 * peak) & (force < 0.95 * peak) & (np.arange(len(tt)) > c0))[0]
+    last = loading[-1]
+    est = float(np.median(sig[loading, 1]))
+    err = abs(est - slope) / slope
+    rel = np.abs(sig[c0:last + 1, 1] - slope) / slope
+    outside = np.nonzero(rel > 0.10)[0]
+    settle = (outside[-1] + 1) if outside.size else 0
+    settle_ms = (tt[c0 + settle] - tt[c0]) * 1e3 if c0 + settle <= last else float("inf")
+    return {"k": k, "sigma_a_y": est, "effective_truth": float(slope), "spring_only": 2.0 * k, "error": err,
+            "settle_ms": settle_ms, "contact": True, "peak_force_n": float(force.max()),
+            "plate_travel_mm": 1e3 * float(tr["displacement"].max())}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seeds", type=int, nargs="*", default=list(range(1, 11)))
+    ap.add_argument("--binary", default=str(ROOT / "target" / "release" / "pbd-ctrl"))
+    ap.add_argument("--out", default=str(ROOT / "out" / "bench_refinement"))
+    ap.add_argument("--prefix", default=f"pbd/bench-refine-{os.getpid()}")
+    ap.add_argument("--fixture-only", action="store_true")
+    a = ap.parse_args(argv)
+    out = pathlib.Path(a.out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+
+    # a base skill file (format and settings) for the fixture's short skill
+    base = out / "lfo_2026.json"
+    learn.learn(learn.read_demo_dir(str(ROOT / "data" / "demos"))).save(str(base))
+    fixture = [fixture_run(a, out, base, k) for k in (scene.FIXTURE_STIFFNESS_SOFT, scene.FIXTURE_STIFFNESS_STIFF)]
+    for f in fixture:
+        print(f"fixture {f['k']:.0f} N/m: " + json.dumps({k: (round(v, 4) if isinstance(v, float) else v)
+                                                          for k, v in f.items()}))
+    stiffness_error = max(f["error"] for f in fixture)
+    settle_ms = max(f["settle_ms"] for f in fixture)
+
+    results = []
+    if not a.fixture_only:
+        teach = load("demo_teach")
+        for seed in a.seeds:
+            d = out / f"seed_{seed}"
+            d.mkdir(exist_ok=True)
+            demos = learn.generate(seed, 5)
+            lfo = d / "skill.json"
+            learn.learn(demos.demos).save(str(lfo))
+            r = teach.run_refinement(a.binary, lfo, d, f"{a.prefix}-{seed}", seed=seed)
+            results.append(r)
+            print(f"seed {seed}: " + json.dumps(r))
+    n = len(results)
+    ok = sum(1 for r in results if r["success"])
+    def mx(key):
+        vals = [r[key] for r in results if r.get(key) is not None]
+        return max(vals) if vals else float("nan")
+    errs = [r["insertion_path_error_mm"] for r in results if r["success"]]
+    reencode = [x for r in results for x in r.get("reencode_ms", [])]
+    print(f"passes_to_success={mx('passes'):.0f} cycles={mx('cycles'):.0f} teach_time_s={mx('teach_time_s'):.1f} "
+          f"success_after_refinement={ok}/{n} "
+          f"insertion_path_error_mm={np.mean(errs) if errs else float('nan'):.2f} "
+          f"reencode_ms_p99={np.percentile(reencode, 99) if reencode else float('nan'):.2f} "
+          f"teach_overruns={mx('overruns'):.0f} stiffness_error={stiffness_error:.3f} "
+          f"stiffness_settle_ms={settle_ms:.0f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
