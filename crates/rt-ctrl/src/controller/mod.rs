@@ -1,0 +1,589 @@
+//! The control computation of one tick, transport-free: [`Controller::tick`] turns a
+//! [`PlantState`] into a [`PlantCommand`] (same `seq`) and a [`ReferenceSample`] for the log.
+//! Nothing here allocates after [`Controller::new`] (`tests/no_alloc.rs`).
+//!
+//! Each mode is a small [`Player`] that owns its state (`simple.rs`: zero, hold, joint,
+//! cartesian; `script.rs`; `dmp.rs`; `teach.rs`); they share the [`Robot`] (model, workspace,
+//! state, torques, grippers, payloads, the impedance law). The tick checks the state, then runs
+//! the safe hold or the active player, and saturates; switching players is an event.
+//!
+//! Modes ([`Mode`]):
+//! - `zero`: zero torque;
+//! - `hold`: gravity (and payload) compensation plus joint damping `-hold_kd qdot`;
+//! - `joint`: joint impedance `kp (q_d - q) + kd (qdot_d - qdot)` plus compensation, `q_d` a
+//!   minimum-jerk move from the posture at entry to `home`;
+//! - `cartesian`: the bi-manual impedance law of `pbd_dualarm::control_law` (eq. 28-32) holding
+//!   the cooperative pose at entry;
+//! - `dmp`: the same law tracking a `pbd_dmp::BimanualDmp` (absolute and relative pose on one
+//!   phase) stepped every tick at speed scale `nu` (negative: backwards, footnote 2's reverse
+//!   DMP); reference velocity from the DMP's scaled velocities, acceleration by difference;
+//! - `teach`: kinesthetic refinement ([`crate::teach`]): the skill of `[teach] skill` under
+//!   the per-arm teaching stiffness, its phase driven by the operator's push (eq. 17-18), the
+//!   path blended and re-encoded at every change of direction (eq. 19-20);
+//! - `script`: the same law tracking the `[[script]]` reference (per-arm TCP targets joined
+//!   by minimum-jerk segments, mapped to the absolute/relative pose of eq. 1-4 with exact task
+//!   velocity and acceleration), gripper and payload switches at segment starts.
+//!
+//! Payloads: while a gripper is closed its configured mass is compensated at its centre of
+//! mass (`-J_i^T [m g; r x m g]`). The measured wrist wrenches are not fed back (`F_e = 0`,
+//! `K_f = 0`): pure impedance. The model carries the plant's joint armature.
+//!
+//! Watchdog ([`Watchdog`]): a state with a wrong `seq` (not last + 1), a wrong layout version,
+//! NaN/inf or out-of-range `q`/`qdot`, or plant silence beyond `timeout_ticks` puts the
+//! controller into **safe hold** (gravity compensation at the last healthy posture plus joint
+//! damping, no task force) on the same tick; after `recover_ticks` consecutive healthy states
+//! it re-enters the commanded mode from the current posture (Cartesian references are
+//! re-anchored; a script resumes where it paused).
+
+// index loops over joints and arms read like the equations they implement
+#![allow(clippy::needless_range_loop)]
+
+use nalgebra::Vector3;
+use pbd_dualarm::{ControlGains, Model};
+
+use crate::config::{Config, Mode};
+use crate::logger::{EventKind, ReferenceSample};
+use crate::wire::{mode, PlantCommand, PlantState, LAYOUT_VERSION, N_JOINTS};
+
+mod dmp;
+mod robot;
+mod script;
+mod simple;
+mod teach;
+
+pub use dmp::{dmp_state_reference, reference_dmp, GripperStep};
+pub use robot::Robot;
+pub use script::ScriptBuffers;
+
+/// One behaviour of the controller (ros2_control's controller): `enter` when it becomes
+/// active (a mode switch, the start, or the return from a safe hold: the player decides
+/// whether to restart or continue), `tick` on the real-time path (writes `robot.tau`, wire
+/// order, and its part of the log record; `false` when the control law rejected its input).
+/// Neither may allocate.
+pub trait Player {
+    fn enter(&mut self, _robot: &mut Robot, _st: &PlantState) {}
+    fn tick(
+        &mut self,
+        robot: &mut Robot,
+        st: &PlantState,
+        reference: &mut ReferenceSample,
+        events: &mut Events,
+    ) -> bool;
+}
+
+/// The robot model the controller uses when the configuration names none.
+pub const DEFAULT_URDF: &str = include_str!("../../../../models/bimanual_lwr4.urdf");
+
+/// Joint names in wire order.
+pub const WIRE_JOINTS: [&str; N_JOINTS] = [
+    "torso_joint",
+    "left_joint_1",
+    "left_joint_2",
+    "left_joint_3",
+    "left_joint_4",
+    "left_joint_5",
+    "left_joint_6",
+    "left_joint_7",
+    "right_joint_1",
+    "right_joint_2",
+    "right_joint_3",
+    "right_joint_4",
+    "right_joint_5",
+    "right_joint_6",
+    "right_joint_7",
+];
+
+/// Setting up the controller failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ControllerError {
+    /// The robot model.
+    #[error("robot model: {0}")]
+    Model(#[from] pbd_dualarm::DualArmError),
+    /// The DMP file of mode `dmp`.
+    #[error("DMP {path}: {detail}")]
+    Dmp {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        detail: String,
+    },
+    /// The model lacks a joint of the wire contract.
+    #[error("robot model has no joint {0:?} (wire joint order)")]
+    MissingJoint(&'static str),
+    /// Teach mode could not be set up.
+    #[error(transparent)]
+    Teach(#[from] crate::teach::TeachError),
+}
+
+/// Up to 8 events of one tick, without allocation.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Events {
+    items: [(u64, f64); 8],
+    len: usize,
+}
+
+impl Events {
+    /// Adds an event (dropped beyond 8 per tick).
+    pub fn push_kind(&mut self, kind: EventKind, value: f64) {
+        self.push(kind, value)
+    }
+    fn push(&mut self, kind: EventKind, value: f64) {
+        if self.len < self.items.len() {
+            self.items[self.len] = (kind as u64, value);
+            self.len += 1;
+        }
+    }
+    /// Clears.
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+    /// The events (kind code, value).
+    pub fn iter(&self) -> impl Iterator<Item = (EventKind, f64)> + '_ {
+        self.items[..self.len]
+            .iter()
+            .filter_map(|&(k, v)| EventKind::from_code(k).map(|k| (k, v)))
+    }
+    /// Number of events.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+    /// No events.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
+/// What the watchdog found in a state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Health {
+    /// Consistent.
+    Ok,
+    /// `seq` is not the previous + 1.
+    WrongSequence(u64),
+    /// NaN/inf or out of range at this joint (wire index; 100 + i for velocities, 200 for
+    /// other fields).
+    BadState(usize),
+    /// Wrong layout version.
+    LayoutVersion(u64),
+}
+
+/// Sequence and range checks of incoming states.
+#[derive(Debug, Clone)]
+pub struct Watchdog {
+    expected: Option<u64>,
+    q_lo: [f64; N_JOINTS],
+    q_hi: [f64; N_JOINTS],
+    max_qdot: f64,
+    /// Consecutive healthy states.
+    pub healthy_run: u64,
+}
+
+impl Watchdog {
+    fn check(&mut self, st: &PlantState) -> Health {
+        let expected = self.expected;
+        self.expected = Some(st.seq.wrapping_add(1));
+        if st.layout_version != LAYOUT_VERSION {
+            return Health::LayoutVersion(st.layout_version);
+        }
+        for i in 0..N_JOINTS {
+            let q = st.q[i];
+            if !q.is_finite() || q < self.q_lo[i] || q > self.q_hi[i] {
+                return Health::BadState(i);
+            }
+            let qd = st.qdot[i];
+            if !qd.is_finite() || qd.abs() > self.max_qdot {
+                return Health::BadState(100 + i);
+            }
+        }
+        if !st.sim_time.is_finite()
+            || st
+                .wrench_left
+                .iter()
+                .chain(&st.wrench_right)
+                .chain(&st.tau_measured)
+                .any(|x| !x.is_finite())
+        {
+            return Health::BadState(200);
+        }
+        if let Some(e) = expected {
+            if st.seq != e {
+                return Health::WrongSequence(st.seq);
+            }
+        }
+        Health::Ok
+    }
+}
+
+/// The players, one per mode; `dmp` and `teach` exist when configured.
+struct Players {
+    zero: simple::Zero,
+    hold: simple::Hold,
+    joint: simple::Joint,
+    cartesian: simple::Cartesian,
+    script: script::Script,
+    dmp: Option<dmp::Dmp>,
+    teach: Option<teach::TeachPlayer>,
+}
+
+/// The controller: the robot, the players, the watchdog and safe hold.
+pub struct Controller {
+    robot: Robot,
+    players: Players,
+    mode: Mode,
+    safe_hold: bool,
+    recover_ticks: u64,
+    /// Ticks since the current mode was (re-)entered.
+    mode_ticks: u64,
+    gripper_init: Option<[u64; 2]>,
+    last_good_q: [f64; N_JOINTS],
+    have_good_q: bool,
+    watchdog: Watchdog,
+    /// Torques were saturated on the last tick (joint count).
+    pub saturated: usize,
+    started: bool,
+}
+
+impl Controller {
+    /// Builds the model (from `cfg.urdf` or [`DEFAULT_URDF`]), every player and buffer.
+    pub fn new(cfg: &Config) -> Result<Controller, ControllerError> {
+        let urdf_text;
+        let text = if cfg.urdf.is_empty() {
+            DEFAULT_URDF
+        } else {
+            urdf_text = std::fs::read_to_string(&cfg.urdf)
+                .map_err(|e| pbd_dualarm::DualArmError::Parse(format!("{}: {e}", cfg.urdf)))?;
+            &urdf_text
+        };
+        let model = Model::from_urdf_str(text, "left_tcp", "right_tcp")?
+            .with_armature(cfg.gains.armature)?;
+        let mut perm = [0usize; N_JOINTS];
+        let mut effort = [0.0; N_JOINTS];
+        let mut q_lo = [f64::NEG_INFINITY; N_JOINTS];
+        let mut q_hi = [f64::INFINITY; N_JOINTS];
+        for (i, name) in WIRE_JOINTS.iter().enumerate() {
+            let j = model
+                .joint_index(name)
+                .ok_or(ControllerError::MissingJoint(name))?;
+            perm[i] = j;
+            let jt = &model.joints[j];
+            effort[i] = jt.effort;
+            if jt.limited {
+                q_lo[i] = jt.lower - cfg.watchdog.joint_limit_margin;
+                q_hi[i] = jt.upper + cfg.watchdog.joint_limit_margin;
+            }
+        }
+        if model.nv() != N_JOINTS {
+            return Err(ControllerError::Model(
+                pbd_dualarm::DualArmError::InvalidArgument {
+                    what: "model",
+                    reason: format!("has {} dofs, the wire carries {N_JOINTS}", model.nv()),
+                },
+            ));
+        }
+        let damping = pbd_dualarm::Damping::Ratio(cfg.gains.damping_ratio);
+        let mut gains =
+            ControlGains::diagonal(&model, cfg.gains.k_pos, cfg.gains.k_rot, cfg.gains.k_null);
+        gains.damping = damping;
+        gains.k_f = pbd_dualarm::Matrix12::zeros();
+        let dmp = if cfg.dmp.path.is_empty() {
+            None
+        } else {
+            let err = |detail: String| ControllerError::Dmp {
+                path: cfg.dmp.path.clone(),
+                detail,
+            };
+            let text = std::fs::read_to_string(&cfg.dmp.path).map_err(|e| err(e.to_string()))?;
+            let (d, steps) = reference_dmp(&text).map_err(err)?;
+            Some(dmp::Dmp::new(d, steps, cfg.dmp.nu))
+        };
+        let teach = if cfg.teach.skill.is_empty() {
+            None
+        } else {
+            let mut teach_gains =
+                ControlGains::per_arm(&model, cfg.teach.k_pos, cfg.teach.k_rot, cfg.gains.k_null);
+            teach_gains.damping = damping;
+            teach_gains.k_f = pbd_dualarm::Matrix12::zeros();
+            let t = crate::teach::Teach::new(&cfg.teach, &model, !cfg.looping.paced)?;
+            Some(teach::TeachPlayer::new(t, teach_gains))
+        };
+        let mut home = [0.0; N_JOINTS];
+        home.copy_from_slice(&cfg.gains.home);
+        let p = &cfg.payload;
+        let robot = Robot::new(
+            model,
+            gains,
+            cfg.looping.period_us as f64 * 1e-6,
+            perm,
+            effort,
+            cfg.gains.hold_kd,
+            cfg.gains.k_posture,
+            [p.left_mass, p.right_mass],
+            [Vector3::from(p.left_com), Vector3::from(p.right_com)],
+        );
+        Ok(Controller {
+            robot,
+            players: Players {
+                zero: simple::Zero,
+                hold: simple::Hold,
+                joint: simple::Joint::new(
+                    cfg.gains.joint_kp,
+                    cfg.gains.joint_kd,
+                    cfg.gains.joint_move_time,
+                    home,
+                ),
+                cartesian: simple::Cartesian::default(),
+                script: script::Script::new(cfg.script.clone()),
+                dmp,
+                teach,
+            },
+            mode: cfg.mode,
+            safe_hold: false,
+            recover_ticks: cfg.watchdog.recover_ticks,
+            mode_ticks: 0,
+            gripper_init: cfg.gripper,
+            last_good_q: [0.0; N_JOINTS],
+            have_good_q: false,
+            watchdog: Watchdog {
+                expected: None,
+                q_lo,
+                q_hi,
+                max_qdot: cfg.watchdog.max_abs_qdot,
+                healthy_run: 0,
+            },
+            saturated: 0,
+            started: false,
+        })
+    }
+
+    /// The commanded mode (what runs when not in safe hold).
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// In safe hold.
+    pub fn in_safe_hold(&self) -> bool {
+        self.safe_hold
+    }
+
+    /// Script progress: (time, segment index, done).
+    pub fn script_progress(&self) -> (f64, usize, bool) {
+        self.players.script.progress()
+    }
+
+    /// Whether mode `m` has what it needs (a script, a DMP, a teach skill).
+    pub fn can_enter(&self, m: Mode) -> bool {
+        match m {
+            Mode::Script => !self.players.script.is_empty(),
+            Mode::Dmp => self.players.dmp.is_some(),
+            Mode::Teach => self.players.teach.is_some(),
+            _ => true,
+        }
+    }
+
+    /// Switches the commanded mode (entered from the current posture on the next tick);
+    /// `false` (and nothing changes) when the mode lacks what it needs.
+    pub fn set_mode(&mut self, m: Mode, events: &mut Events) -> bool {
+        if !self.can_enter(m) {
+            return false;
+        }
+        self.mode = m;
+        self.mode_ticks = 0;
+        if m == Mode::Script {
+            self.players.script.restart();
+        }
+        events.push(EventKind::ModeChanged, m.code() as f64);
+        true
+    }
+
+    /// Replaces the script by `bufs` (the old buffers are left in `bufs`, to be freed by the
+    /// caller off the loop). A running script restarts from the current pose.
+    pub fn swap_script(&mut self, bufs: &mut ScriptBuffers) {
+        self.players.script.swap(bufs);
+        if self.mode == Mode::Script {
+            self.mode_ticks = 0;
+        }
+    }
+
+    /// Sets the gripper commands.
+    pub fn set_gripper(&mut self, g: [u64; 2]) {
+        self.robot.gripper_cmd = g;
+    }
+
+    /// Asks teach mode to write the refined skill to `path` (written off the loop; the result
+    /// comes as a `SkillSaved` / `SaveFailed` event). `Err` gives the path back (no teach
+    /// mode, or the worker queue is full) to be freed off the loop.
+    pub fn save_skill(
+        &mut self,
+        path: Box<std::path::PathBuf>,
+    ) -> Result<(), Box<std::path::PathBuf>> {
+        match self.players.teach.as_mut() {
+            Some(t) => t.teach.save(path),
+            None => Err(path),
+        }
+    }
+
+    /// Ends teach mode after the run (off the loop): writes the refined skill to `path` if
+    /// given and stops the worker. `None` without teach mode.
+    pub fn finish_teach(
+        &mut self,
+        path: Option<std::path::PathBuf>,
+    ) -> Option<Result<u32, String>> {
+        self.players
+            .teach
+            .take()
+            .map(|t| t.teach.finish(path, std::time::Duration::from_secs(30)))
+    }
+
+    /// Teach-mode counters, if teach mode is set up.
+    pub fn teach_status(&self) -> Option<crate::teach::TeachStatus> {
+        self.players.teach.as_ref().map(|t| t.teach.status())
+    }
+
+    /// The plant has been silent for `ticks` periods beyond the watchdog limit: safe hold.
+    pub fn plant_silent(&mut self, ticks: u64, events: &mut Events) {
+        events.push(EventKind::PlantTimeout, ticks as f64);
+        self.enter_safe_hold(events);
+        self.watchdog.expected = None; // a returning plant may restart its sequence
+    }
+
+    fn enter_safe_hold(&mut self, events: &mut Events) {
+        self.watchdog.healthy_run = 0;
+        if !self.safe_hold {
+            self.safe_hold = true;
+            events.push(EventKind::SafeHold, 0.0);
+        }
+    }
+
+    fn player(p: &mut Players, mode: Mode) -> &mut dyn Player {
+        match mode {
+            Mode::Zero => &mut p.zero,
+            Mode::Hold => &mut p.hold,
+            Mode::Joint => &mut p.joint,
+            Mode::Cartesian => &mut p.cartesian,
+            Mode::Script => &mut p.script,
+            // set_mode and the configuration make sure these exist; hold otherwise
+            Mode::Dmp => match p.dmp.as_mut() {
+                Some(d) => d,
+                None => &mut p.hold,
+            },
+            Mode::Teach => match p.teach.as_mut() {
+                Some(t) => t,
+                None => &mut p.hold,
+            },
+        }
+    }
+
+    /// Safe hold: gravity compensation at the last healthy posture plus joint damping, no
+    /// task force.
+    fn safe_hold_torques(&mut self, st: &PlantState) {
+        let qd = st.qdot.map(|v| if v.is_finite() { v } else { 0.0 });
+        if self.have_good_q {
+            let q = self.last_good_q;
+            self.robot.hold(&q, &qd, st.gripper_state);
+        } else {
+            self.robot.tau = qd.map(|v| -self.robot.hold_kd * v);
+        }
+    }
+
+    /// One tick: checks `st`, computes `cmd` (with `cmd.seq = st.seq`) and fills `reference`.
+    pub fn tick(
+        &mut self,
+        st: &PlantState,
+        cmd: &mut PlantCommand,
+        reference: &mut ReferenceSample,
+        events: &mut Events,
+    ) {
+        if !self.started {
+            self.started = true;
+            self.robot.gripper_cmd = self.gripper_init.unwrap_or(st.gripper_state);
+        }
+        match self.watchdog.check(st) {
+            Health::Ok => {
+                self.watchdog.healthy_run += 1;
+                self.last_good_q = st.q;
+                self.have_good_q = true;
+                if self.safe_hold && self.watchdog.healthy_run >= self.recover_ticks {
+                    self.safe_hold = false;
+                    self.mode_ticks = 0;
+                    events.push(EventKind::Recovered, st.seq as f64);
+                }
+            }
+            Health::WrongSequence(s) => {
+                events.push(EventKind::WrongSequence, s as f64);
+                self.enter_safe_hold(events);
+            }
+            Health::BadState(i) => {
+                events.push(EventKind::BadState, i as f64);
+                self.enter_safe_hold(events);
+            }
+            Health::LayoutVersion(v) => {
+                events.push(EventKind::BadState, 300.0 + v as f64);
+                self.enter_safe_hold(events);
+            }
+        }
+        cmd.seq = st.seq;
+        cmd.layout_version = LAYOUT_VERSION;
+        reference.seq = st.seq;
+        reference.sim_time = if st.sim_time.is_finite() {
+            st.sim_time
+        } else {
+            0.0
+        };
+        reference.tracking_error = 0.0;
+        reference.phase = 0.0;
+        reference.nu = 0.0;
+        let ok = if self.safe_hold || !self.have_good_q {
+            self.safe_hold_torques(st);
+            cmd.mode = mode::HOLD;
+            reference.mode = 100;
+            true
+        } else {
+            reference.mode = self.mode.code();
+            cmd.mode = match self.mode {
+                Mode::Zero => mode::ZERO_TORQUE,
+                Mode::Hold => mode::HOLD,
+                _ => mode::PLAY,
+            };
+            self.robot.load_state(&st.q, &st.qdot);
+            let entering = self.mode_ticks == 0;
+            if entering {
+                self.robot.null_q = st.q;
+            }
+            let player = Self::player(&mut self.players, self.mode);
+            if entering {
+                player.enter(&mut self.robot, st);
+            }
+            player.tick(&mut self.robot, st, reference, events)
+        };
+        if !ok {
+            // the control law rejected its input (cannot happen with a checked state):
+            // fall back to the safe hold torques for this tick
+            events.push(EventKind::BadState, 400.0);
+            self.safe_hold_torques(st);
+            cmd.mode = mode::HOLD;
+        }
+        // saturate to the effort limits and report
+        let mut sat = 0;
+        for i in 0..N_JOINTS {
+            let lim = self.robot.effort[i];
+            let t = self.robot.tau[i];
+            cmd.tau[i] = if t.abs() > lim {
+                sat += 1;
+                t.signum() * lim
+            } else if t.is_finite() {
+                t
+            } else {
+                0.0
+            };
+        }
+        if sat > 0 && self.saturated == 0 {
+            events.push(EventKind::TorqueSaturated, sat as f64);
+        }
+        self.saturated = sat;
+        cmd.gripper_cmd = self.robot.gripper_cmd;
+        let [pl, pr] = self.robot.data.coop.arm_pose;
+        reference.tcp_left = pl.p.into();
+        reference.tcp_right = pr.p.into();
+        self.mode_ticks += 1;
+    }
+}

@@ -1,0 +1,185 @@
+//! What every player shares: the robot model and its workspace, the robot state in model
+//! order, the commanded torques, grippers and payloads, and the bi-manual impedance law that
+//! the Cartesian players run (eq. 28-32).
+
+use nalgebra::{Vector3, Vector6};
+use pbd_dualarm::{
+    control_law, cooperative_jacobians, gravity_torques, ControlGains, ControlInput, Data, Model,
+    Reference, Vector12,
+};
+
+use crate::logger::ReferenceSample;
+use crate::wire::{PlantState, GRIPPER_CLOSED, N_JOINTS};
+
+/// The robot as the players see it. Nothing here allocates after [`Robot::new`].
+pub struct Robot {
+    pub model: Model,
+    pub data: Data,
+    /// Cartesian gains of the impedance players (script segments may change them).
+    pub gains: ControlGains,
+    /// Loop period [s].
+    pub dt: f64,
+    /// wire index -> model dof index
+    pub perm: [usize; N_JOINTS],
+    /// URDF effort limits (wire order).
+    pub effort: [f64; N_JOINTS],
+    /// Joint damping of hold and safe hold [N m s/rad].
+    pub hold_kd: f64,
+    /// Null-space posture target (wire order) and its gain.
+    pub null_q: [f64; N_JOINTS],
+    pub k_posture: f64,
+    pub gripper_cmd: [u64; 2],
+    pub payload_mass: [f64; 2],
+    pub payload_com: [Vector3<f64>; 2],
+    /// Commanded torques (wire order), before saturation.
+    pub tau: [f64; N_JOINTS],
+    // state and scratch in model order
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qd0: Vec<f64>,
+    zero12: Vector12,
+}
+
+impl Robot {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        model: Model,
+        gains: ControlGains,
+        dt: f64,
+        perm: [usize; N_JOINTS],
+        effort: [f64; N_JOINTS],
+        hold_kd: f64,
+        k_posture: f64,
+        payload_mass: [f64; 2],
+        payload_com: [Vector3<f64>; 2],
+    ) -> Self {
+        let n = model.nv();
+        Robot {
+            data: Data::new(&model),
+            model,
+            gains,
+            dt,
+            perm,
+            effort,
+            hold_kd,
+            null_q: [0.0; N_JOINTS],
+            k_posture,
+            gripper_cmd: [0; 2],
+            payload_mass,
+            payload_com,
+            tau: [0.0; N_JOINTS],
+            q: vec![0.0; n],
+            qd: vec![0.0; n],
+            qd0: vec![0.0; n],
+            zero12: Vector12::zeros(),
+        }
+    }
+
+    /// Loads a state (wire order) into the model-order buffers.
+    pub fn load_state(&mut self, q: &[f64; N_JOINTS], qd: &[f64; N_JOINTS]) {
+        for i in 0..N_JOINTS {
+            self.q[self.perm[i]] = q[i];
+            self.qd[self.perm[i]] = qd[i];
+        }
+    }
+
+    /// FK and the TCP Jacobians at the loaded state (`data.coop.arm_pose` etc.).
+    pub fn kinematics(&mut self) {
+        // inputs are checked by the watchdog, so this cannot fail
+        let _ = cooperative_jacobians(&self.model, &mut self.data, &self.q);
+    }
+
+    /// Gravity + payload torques at the loaded state into `tau` (wire order); also runs FK
+    /// and the TCP Jacobians.
+    pub fn compensation(&mut self, gripper: [u64; 2]) {
+        self.kinematics();
+        let _ = gravity_torques(&self.model, &mut self.data, &self.q);
+        for i in 0..N_JOINTS {
+            self.tau[i] = self.data.gravity[self.perm[i]];
+        }
+        self.add_payload(gripper);
+    }
+
+    /// Adds the weight of each closed gripper's payload at its centre of mass
+    /// (`-J_i^T [m g; r x m g]`, what the motors must hold up).
+    pub fn add_payload(&mut self, gripper: [u64; 2]) {
+        for arm in 0..2 {
+            let m = self.payload_mass[arm];
+            if m <= 0.0 || gripper[arm] != GRIPPER_CLOSED {
+                continue;
+            }
+            let pose = self.data.coop.arm_pose[arm];
+            let r = pose.q.rotate(&self.payload_com[arm]);
+            let f = Vector3::new(0.0, 0.0, m * 9.81);
+            let mom = r.cross(&f);
+            let j = &self.data.coop.j_tcp;
+            for i in 0..N_JOINTS {
+                let c = self.perm[i];
+                let mut acc = 0.0;
+                for k in 0..3 {
+                    acc += j[(6 * arm + k, c)] * f[k] + j[(6 * arm + 3 + k, c)] * mom[k];
+                }
+                self.tau[i] += acc;
+            }
+        }
+    }
+
+    /// Gravity (and payload) compensation at `q` plus joint damping: hold and safe hold.
+    pub fn hold(&mut self, q: &[f64; N_JOINTS], qdot: &[f64; N_JOINTS], gripper: [u64; 2]) {
+        self.load_state(q, qdot);
+        self.compensation(gripper);
+        for i in 0..N_JOINTS {
+            self.tau[i] -= self.hold_kd * qdot[i];
+        }
+    }
+
+    /// The bi-manual impedance law (eq. 28-32) tracking `target` with `gains` (the robot's own
+    /// when `None`), the null space pulled towards `null_q`; payload compensation; fills the
+    /// Cartesian part of `reference` (reference arm positions, the nominal cooperative pose,
+    /// stiffness, `W_a`, tracking error). `false` when the law rejected its input.
+    pub fn impedance(
+        &mut self,
+        st: &PlantState,
+        target: &Reference,
+        gains: Option<&ControlGains>,
+        reference: &mut ReferenceSample,
+    ) -> bool {
+        for i in 0..N_JOINTS {
+            self.qd0[self.perm[i]] = self.k_posture * (self.null_q[i] - st.q[i]);
+        }
+        let gains = gains.unwrap_or(&self.gains);
+        let input = ControlInput {
+            q: &self.q,
+            qd: &self.qd,
+            reference: target,
+            f_desired: &self.zero12,
+            f_measured: &self.zero12,
+            qd0: &self.qd0,
+        };
+        if control_law(&self.model, &mut self.data, gains, &input).is_err() {
+            return false;
+        }
+        for i in 0..N_JOINTS {
+            self.tau[i] = self.data.control.tau_raw[self.perm[i]];
+        }
+        for i in 0..12 {
+            reference.stiffness[i] = gains.k[(i, i)];
+        }
+        let w: Vector6<f64> = gains.w_a;
+        reference.w_a = w.into();
+        self.add_payload(st.gripper_state);
+        let (a, b) = pbd_dualarm::arms_from_absolute_relative(&target.pose);
+        reference.ref_left = a.p.into();
+        reference.ref_right = b.p.into();
+        let [pl, pr] = self.data.coop.arm_pose;
+        let el = (a.p - pl.p).norm();
+        let er = (b.p - pr.p).norm();
+        reference.tracking_error = el.max(er);
+        let pose = &target.pose;
+        reference.absolute_position = pose.p_a.into();
+        reference.absolute_orientation = pose.q_a.to_array();
+        reference.relative_position = pose.p_r.into();
+        reference.relative_orientation = pose.q_r.to_array();
+        true
+    }
+}
