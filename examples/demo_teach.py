@@ -162,85 +162,163 @@ def load_demo_skill():
     return mod
 
 
+class Args:
+    """What the session helpers need (the CLI's options, or run_refinement's arguments)."""
+
+    def __init__(self, binary: str, prefix: str, move_time: float = 3.0):
+        self.binary, self.prefix, self.move_time = binary, prefix, move_time
+
+
+def reencode_ms(mcap: pathlib.Path) -> list[float]:
+    from pbd import log
+    ev = log.read_mcap(str(mcap)).get("/pbd/events", {})
+    if not ev:
+        return []
+    kind, value = np.asarray(ev["kind"]), np.asarray(ev["value"])
+    return value[kind == 41].tolist()
+
+
+def figures(out: pathlib.Path, teach_mcap: pathlib.Path, speed_mcap: pathlib.Path | None, truth: dict) -> list[str]:
+    """The paper's Fig. 6 (nu(x) of the speed pass and the demonstrated vs learned speed) and
+    Fig. 7 (relative forces and estimated relative stiffness along the relative insertion)
+    from the logs; returns the files written."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from pbd import log
+    written = []
+    if speed_mcap is not None and speed_mcap.exists():
+        r = log.read_mcap(str(speed_mcap))["/pbd/reference"]
+        moving = r["mode"] == 7
+        t, x, nu = r["sim_time"][moving], r["phase"][moving], r["nu"][moving]
+        fig, ax = plt.subplots(2, 1, figsize=(7, 5.5), constrained_layout=True)
+        ax[0].plot(x, nu, lw=1.2)
+        ax[0].invert_xaxis()
+        ax[0].set(xlabel="phase x (1 = start)", ylabel="speed scale nu", title="Fig. 6: speed profile of the speed pass")
+        ax[0].grid(alpha=0.3)
+        v = np.linalg.norm(np.diff(r["absolute_position"][moving], axis=0), axis=1) / np.maximum(np.diff(t), 1e-9)
+        ax[1].plot(t[1:] - t[0], v * 1e3, lw=1.0, label="taught (speed pass)")
+        tt = np.asarray(truth["t"])
+        pa = (np.asarray(truth["p1"]) + np.asarray(truth["p2"])) / 2
+        ax[1].plot(tt[1:], np.linalg.norm(np.diff(pa, axis=0), axis=1) / np.diff(tt) * 1e3, lw=1.0, label="demonstrated (nominal)")
+        ax[1].set(xlabel="time [s]", ylabel="absolute speed [mm/s]")
+        ax[1].legend()
+        ax[1].grid(alpha=0.3)
+        f = out / "fig6_speed.png"
+        fig.savefig(f, dpi=110)
+        plt.close(fig)
+        written.append(str(f))
+    r = log.read_mcap(str(teach_mcap))["/pbd/reference"]
+    on = (r["mode"] == 7) & (np.linalg.norm(r["f_measured"][:, 6:9], axis=1) > 0.5)
+    if on.any():
+        t = r["sim_time"]
+        i0, i1 = np.nonzero(on)[0][[0, -1]]
+        sl = slice(max(i0 - 400, 0), i1 + 400)
+        fig, ax = plt.subplots(2, 1, sharex=True, figsize=(7, 5.5), constrained_layout=True)
+        for k, name in enumerate("xyz"):
+            ax[0].plot(t[sl], r["f_measured"][sl, 6 + k], lw=1.0, label=f"F_r,{name}")
+            ax[1].plot(t[sl], r["sigma"][sl, 3 + k], lw=1.0, label=f"Sigma_r,{name}")
+        ax[0].set(ylabel="relative force [N]", title="Fig. 7: relative forces and estimated stiffness, relative insertion")
+        ax[1].set(xlabel="time [s]", ylabel="stiffness [N/m]")
+        for a_ in ax:
+            a_.legend(loc="upper left")
+            a_.grid(alpha=0.3)
+        f = out / "fig7_stiffness.png"
+        fig.savefig(f, dpi=110)
+        plt.close(fig)
+        written.append(str(f))
+    return written
+
+
+def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: str, speed_pass: bool = True,
+                   report=print) -> dict:
+    """The whole refinement of `lfo` (a skill file) with the simulated teacher: the teaching
+    session, the speed pass, the autonomous playback of the refined skill. Returns the
+    figures (passes, cycles, simulated teaching time, success, path error at both insertion
+    points, re-encode times, files)."""
+    a = Args(binary, prefix)
+    out.mkdir(parents=True, exist_ok=True)
+    truth = write_truth(out)
+    b = truth["boundaries"]
+    summary, plant, refined = teach_session(a, out, "teach", lfo, refinement_plan(b), 150.0)
+    turns = turn_times(out / "teach.mcap")
+    op = plant["operator"]
+    res = {"cycles": summary["teach"]["cycles"], "passes": sum(1 for r in op["log"] if r["action"] != "pause"),
+           "teach_time_s": plant["sim_time"], "jams": op["jams"], "reencode_ms": reencode_ms(out / "teach.mcap")}
+    report(f"teach: refinement session: {plant['sim_time']:.1f} s simulated, {res['cycles']} cycles "
+           f"({summary['teach']['handovers']} re-encoded DMPs taken over), operator passes {op['passes']}, jams "
+           f"{op['jams']}, retries {op['retries']}, peak force {op['peak_force']} N, peak moment {op['peak_moment']} N m")
+    for row in pass_table(plant, turns):
+        report("  " + row)
+    ins = plant["insertion"]
+    report(f"teach: at the end of the session (ground truth): depth ratio {ins['depth_ratio']:.2f}, misalignment "
+           f"{ins['misalignment_deg']:.1f} deg, latched {plant['latched']}, seat {plant['seat']['success']}")
+    final = refined
+    speed_mcap = None
+    if speed_pass:
+        s2, p2, final = teach_session(a, out, "speed", refined, speed_plan(b), 60.0)
+        speed_mcap = out / "speed.mcap"
+        o2 = p2["operator"]
+        r = o2["log"][1] if len(o2["log"]) > 1 else o2["log"][-1]
+        res["teach_time_s"] += p2["sim_time"]
+        res["reencode_ms"] += reencode_ms(speed_mcap)
+        report(f"teach: speed pass on the refined skill: {p2['sim_time']:.1f} s simulated, progress "
+               f"{r['s_start']:.2f} -> {r['s_end']:.2f} (target {b[3]:.1f}), timed out {r['timed_out']}, cycles "
+               f"{s2['teach']['cycles']} (turns blend; 0: only nu(x) recorded)")
+    sk_final = json.loads(final.read_text())
+    target = out / "refined_skill.json"
+    if final != target:
+        target.write_text(final.read_text())
+    res["skill"] = str(target)
+    report(f"teach: refined skill {target} (refinement cycles {sk_final['refinement'].get('cycles')}, "
+           f"nu profile {'recorded' if sk_final['refinement'].get('nu') else 'none'})")
+    e0, e1 = insertion_errors(lfo, truth), insertion_errors(target, truth)
+    report("teach: path error against ground truth at the insertion points (per-arm TCP: left mm / deg, right mm / deg)")
+    for name, s in (("relative", S_REL), ("absolute", S_ABS)):
+        a0, a1 = e0[name], e1[name]
+        report(f"  {name} insertion (s = {s}): LfO {a0[0]:5.1f} mm {a0[1]:5.1f} deg / {a0[2]:5.1f} mm {a0[3]:5.1f} deg;"
+               f"  refined {a1[0]:5.1f} mm {a1[1]:5.1f} deg / {a1[2]:5.1f} mm {a1[3]:5.1f} deg")
+    res["insertion_errors"] = {"lfo": e0, "refined": e1}
+    res["insertion_path_error_mm"] = float(np.mean([e1[n][i] for n in e1 for i in (0, 2)]))
+    ds = load_demo_skill()
+    model = dmp.BimanualDmp.from_json(json.dumps(sk_final["dmp"]))
+    t_ins = next(sg["t_end"] for sg in sk_final["segments"] if sg["label"] == "relative insertion")
+    first, fgt = ds.play(a, target, sk_final, model, out, "refined_insertion", t_ins + 0.3)
+    whole, wgt = ds.play(a, target, sk_final, model, out, "refined_full", model.tau + 1.0)
+    i1 = fgt["insertion"]
+    report(f"playback: refined skill to the end of its relative insertion: depth ratio {i1['depth_ratio']:.2f}, "
+           f"misalignment {i1['misalignment_deg']:.1f} deg, success {i1['success']}, tracking rms "
+           f"{first['tracking_rms_mm']:.1f} mm, peak contact {fgt['peak_contact_force']}")
+    i2, seat, lim = wgt["insertion"], wgt["seat"], wgt["limits"]
+    report(f"playback: whole refined skill: insertion success {i2['success']} (depth ratio {i2['depth_ratio']:.2f}, "
+           f"misalignment {i2['misalignment_deg']:.1f} deg), latched {wgt['latched']}, seat success {seat['success']} "
+           f"(height error {seat['height_error'] * 1e3:.1f} mm, lateral {seat['lateral_error'] * 1e3:.1f} mm), faults "
+           f"{whole['faults']}")
+    no_limits = lim["joint_violations"] == 0 and lim["torque_violations"] == 0
+    res["relative_insertion_success"] = bool(i1["success"])
+    res["success"] = bool(i2["success"] and seat["success"] and no_limits)
+    res["figures"] = figures(out, out / "teach.mcap", speed_mcap, truth)
+    report(f"teach: the refined skill {'assembles' if res['success'] else 'does not assemble yet'}; figures "
+           f"{', '.join(res['figures'])}")
+    return res
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--binary", default=str(ROOT / "target" / "release" / "pbd-ctrl"))
     ap.add_argument("--skill", default=str(ROOT / "out" / "skill.json"))
     ap.add_argument("--out", default=str(ROOT / "out"))
     ap.add_argument("--prefix", default=f"pbd/teach-{os.getpid()}")
-    ap.add_argument("--move-time", type=float, default=3.0, help="playback: seconds to reach the skill's start pose")
     ap.add_argument("--no-speed-pass", action="store_true")
     a = ap.parse_args(argv)
-    a.binary = str((ROOT / a.binary).resolve()) if not os.path.isabs(a.binary) else a.binary
-    out = pathlib.Path(a.out).resolve()
-    out.mkdir(parents=True, exist_ok=True)
-    lfo = pathlib.Path(a.skill).resolve()
-    truth = write_truth(out)
-    b = truth["boundaries"]
-
+    binary = str((ROOT / a.binary).resolve()) if not os.path.isabs(a.binary) else a.binary
     try:
-        summary, plant, refined = teach_session(a, out, "teach", lfo, refinement_plan(b), 150.0)
+        run_refinement(binary, pathlib.Path(a.skill).resolve(), pathlib.Path(a.out).resolve(), a.prefix,
+                       speed_pass=not a.no_speed_pass)
     except (RuntimeError, subprocess.TimeoutExpired) as e:
         print(e)
-        print("teach: the refinement session did not run")
+        print("teach: a session or the playback did not run")
         return 1
-    turns = turn_times(out / "teach.mcap")
-    op = plant["operator"]
-    print(f"teach: refinement session: {plant['sim_time']:.1f} s simulated, {summary['teach']['cycles']} cycles "
-          f"({summary['teach']['handovers']} re-encoded DMPs taken over), operator passes {op['passes']}, jams "
-          f"{op['jams']}, retries {op['retries']}, peak force {op['peak_force']} N, peak moment {op['peak_moment']} N m")
-    for row in pass_table(plant, turns):
-        print("  " + row)
-    ins = plant["insertion"]
-    print(f"teach: at the end of the session (ground truth): depth ratio {ins['depth_ratio']:.2f}, misalignment "
-          f"{ins['misalignment_deg']:.1f} deg, latched {plant['latched']}, seat {plant['seat']['success']}")
-
-    final = refined
-    if not a.no_speed_pass:
-        try:
-            s2, p2, final = teach_session(a, out, "speed", refined, speed_plan(b), 60.0)
-            o2 = p2["operator"]
-            r = o2["log"][1] if len(o2["log"]) > 1 else o2["log"][-1]
-            print(f"teach: speed pass on the refined skill: {p2['sim_time']:.1f} s simulated, progress "
-                  f"{r['s_start']:.2f} -> {r['s_end']:.2f} (target {b[3]:.1f}), timed out {r['timed_out']}, cycles "
-                  f"{s2['teach']['cycles']} (turns blend; 0: only nu(x) recorded), insertion {p2['insertion']}, "
-                  f"latched {p2['latched']}")
-        except (RuntimeError, subprocess.TimeoutExpired) as e:
-            print(e)
-            print("teach: the speed pass did not run")
-            return 1
-    sk_final = json.loads(final.read_text())
-    print(f"teach: refined skill {final} (refinement cycles {sk_final['refinement'].get('cycles')}, "
-          f"nu profile {'recorded' if sk_final['refinement'].get('nu') else 'none'})")
-
-    e0, e1 = insertion_errors(lfo, truth), insertion_errors(final, truth)
-    print("teach: path error against ground truth at the insertion points (per-arm TCP: left mm / deg, right mm / deg)")
-    for name, s in (("relative", S_REL), ("absolute", S_ABS)):
-        a0, a1 = e0[name], e1[name]
-        print(f"  {name} insertion (s = {s}): LfO {a0[0]:5.1f} mm {a0[1]:5.1f} deg / {a0[2]:5.1f} mm {a0[3]:5.1f} deg;"
-              f"  refined {a1[0]:5.1f} mm {a1[1]:5.1f} deg / {a1[2]:5.1f} mm {a1[3]:5.1f} deg")
-
-    ds = load_demo_skill()
-    model = dmp.BimanualDmp.from_json(json.dumps(sk_final["dmp"]))
-    t_ins = next(sg["t_end"] for sg in sk_final["segments"] if sg["label"] == "relative insertion")
-    try:
-        first, fgt = ds.play(a, final, sk_final, model, out, "refined_insertion", t_ins + 0.3)
-        whole, wgt = ds.play(a, final, sk_final, model, out, "refined_full", model.tau + 1.0)
-    except RuntimeError as e:
-        print(e)
-        print("teach: playback did not run")
-        return 1
-    i1 = fgt["insertion"]
-    print(f"playback: refined skill to the end of its relative insertion: depth ratio {i1['depth_ratio']:.2f}, "
-          f"misalignment {i1['misalignment_deg']:.1f} deg, success {i1['success']}, tracking rms "
-          f"{first['tracking_rms_mm']:.1f} mm, peak contact {fgt['peak_contact_force']}")
-    i2, seat = wgt["insertion"], wgt["seat"]
-    print(f"playback: whole refined skill: insertion success {i2['success']} (depth ratio {i2['depth_ratio']:.2f}, "
-          f"misalignment {i2['misalignment_deg']:.1f} deg), latched {wgt['latched']}, seat success {seat['success']} "
-          f"(height error {seat['height_error'] * 1e3:.1f} mm, lateral {seat['lateral_error'] * 1e3:.1f} mm), faults "
-          f"{whole['faults']}")
-    ok = i2["success"] and seat["success"]
-    print(f"teach: the refined skill {'assembles' if ok else 'does not assemble yet'}")
     return 0
 
 
