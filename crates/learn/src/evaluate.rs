@@ -103,6 +103,12 @@ pub struct PoseError {
     pub relative_position: f64,
     /// Relative orientation error (deg).
     pub relative_orientation_deg: f64,
+    /// Per-arm TCP position error `|p_i - p_i*|` (m), left then right.
+    #[serde(default)]
+    pub arm_position: [f64; 2],
+    /// Per-arm TCP orientation error (deg), left then right.
+    #[serde(default)]
+    pub arm_orientation_deg: [f64; 2],
 }
 
 impl PoseError {
@@ -111,7 +117,11 @@ impl PoseError {
         // the same arm poses on the branch of eq. 5 closest to the ground truth
         let (a1, a2) = arms_from_absolute_relative(c);
         let cb = coop_branch(&a1, &a2, Some(&gt.q_a));
+        let (g1, g2) = arms_from_absolute_relative(gt);
+        let ang = |a: &Pose, g: &Pose| (a.q.conj() * g.q).angle().to_degrees();
         PoseError {
+            arm_position: [(a1.p - g1.p).norm(), (a2.p - g2.p).norm()],
+            arm_orientation_deg: [ang(&a1, &g1), ang(&a2, &g2)],
             absolute_position: (c.p_a - gt.p_a).norm(),
             absolute_orientation_deg: (cb.q_a.conj() * gt.q_a).angle().to_degrees(),
             relative_position: (w(c) - w(gt)).norm(),
