@@ -23,7 +23,14 @@ fn show(e: &Option<PoseError>) -> String {
 }
 
 fn main() {
-    let s = LearnSettings::default();
+    for hands in [false, true] {
+        println!("hand points {}", if hands { "used" } else { "ignored (before)" });
+        run(&LearnSettings::default().with_hand_points(hands));
+    }
+}
+
+fn run(s: &LearnSettings) {
+    let s = *s;
     let seeds: Vec<u64> = std::env::args()
         .skip(1)
         .filter_map(|a| a.parse().ok())
@@ -41,6 +48,18 @@ fn main() {
         let seg = segment(&sm, &s, pbd_dmp::DmpSettings::default().alpha_x);
         let dmp = encode(&sm, &s).unwrap();
         let e = insertion_errors(&dmp, &seg, &set.task).unwrap();
+        if std::env::var("SPEEDS").is_ok() {
+            let h = smooth(&sm, s.segmentation_smoothing);
+            let v = pbd_learn::pipeline::speeds(&h);
+            for (k, x) in v.iter().enumerate().step_by(3) {
+                println!("    t {:5.2}  pa {:6.3} pr {:6.3} w {:6.3}", h.times[k], x[0], x[1], x[2]);
+            }
+        }
+        if std::env::var("SEGMENTS").is_ok() {
+            for g in &seg {
+                println!("    {:<20} {:6.2} .. {:6.2}", g.label, g.t_start, g.t_end);
+            }
+        }
         println!("seed {seed:5}  relative insertion: {}", show(&e.relative_insertion));
         println!("seed {seed:5}  absolute insertion: {}", show(&e.absolute_insertion));
     }

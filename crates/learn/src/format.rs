@@ -1,6 +1,8 @@
 //! The demonstration file format (documented in `docs/demo-format.md`): a text file with a
 //! version line, `# key: value` metadata (the subject's segment lengths and the tracker
-//! calibration) and one line per sample, `t` then the 8 joint angles (rad).
+//! calibration) and one line per sample, `t` then the 8 joint angles (rad) and, in version 2
+//! when the header names them, the 12 coordinates of the hands' tip and thumb points (m,
+//! tracker frame).
 //!
 //! ```text
 //! # pbd-demo 1
@@ -12,13 +14,20 @@
 //! ```
 
 use crate::human::{HumanModel, ANGLES_PER_SAMPLE};
+
+/// Hand-point values per sample: left tip, left thumb, right tip, right thumb (x, y, z each,
+/// m, tracker frame).
+pub const HAND_VALUES_PER_SAMPLE: usize = 12;
 use crate::LearnError;
 use pbd_quat::Quat;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Version written by [`write_demo`] and the only one [`parse_demo`] reads.
-pub const DEMO_FORMAT_VERSION: u32 = 1;
+/// The newest version: [`write_demo`] writes it when the demo has hand points (version 1
+/// otherwise); [`parse_demo`] reads versions 1 and 2.
+pub const DEMO_FORMAT_VERSION: u32 = 2;
+/// The version without hand points.
+pub const DEMO_FORMAT_VERSION_V1: u32 = 1;
 /// The first line's tag.
 pub const DEMO_MAGIC: &str = "pbd-demo";
 /// Fewest samples a demonstration may have.
@@ -37,6 +46,9 @@ pub struct Demo {
     pub times: Vec<f64>,
     /// Joint angles per sample: left `theta_1..4`, right `theta_1..4` (rad).
     pub angles: Vec<[f64; ANGLES_PER_SAMPLE]>,
+    /// Hand points per sample (format v2), one row per sample when present: left tip, left
+    /// thumb, right tip, right thumb (x, y, z each; m, tracker frame).
+    pub hands: Option<Vec<[f64; HAND_VALUES_PER_SAMPLE]>>,
 }
 
 impl Demo {
@@ -61,6 +73,25 @@ impl Demo {
                 got: self.times.len(),
                 min: MIN_DEMO_SAMPLES,
             });
+        }
+        if let Some(h) = &self.hands {
+            if h.len() != self.times.len() {
+                return Err(LearnError::Parse {
+                    source_name: self.name.clone(),
+                    line: 0,
+                    column: 0,
+                    message: format!(
+                        "{} time stamps but {} hand-point rows",
+                        self.times.len(),
+                        h.len()
+                    ),
+                });
+            }
+            for (k, row) in h.iter().enumerate() {
+                if let Some(j) = row.iter().position(|v| !v.is_finite()) {
+                    return Err(self.non_finite(k, HAND_COLUMNS[j].into()));
+                }
+            }
         }
         for (k, (t, a)) in self.times.iter().zip(&self.angles).enumerate() {
             if !t.is_finite() {
@@ -89,6 +120,15 @@ impl Demo {
         }
     }
 
+    /// Keeps the first `n` samples (joint angles and hand points).
+    pub fn truncate(&mut self, n: usize) {
+        self.times.truncate(n);
+        self.angles.truncate(n);
+        if let Some(h) = self.hands.as_mut() {
+            h.truncate(n);
+        }
+    }
+
     /// Duration (s).
     pub fn duration(&self) -> f64 {
         match (self.times.first(), self.times.last()) {
@@ -103,18 +143,48 @@ pub const COLUMNS: [&str; 9] = [
     "t", "left_1", "left_2", "left_3", "left_4", "right_1", "right_2", "right_3", "right_4",
 ];
 
+/// Column names of the hand points (version 2, after [`COLUMNS`]).
+pub const HAND_COLUMNS: [&str; HAND_VALUES_PER_SAMPLE] = [
+    "left_tip_x",
+    "left_tip_y",
+    "left_tip_z",
+    "left_thumb_x",
+    "left_thumb_y",
+    "left_thumb_z",
+    "right_tip_x",
+    "right_tip_y",
+    "right_tip_z",
+    "right_thumb_x",
+    "right_thumb_y",
+    "right_thumb_z",
+];
+
+fn all_columns(hands: bool) -> Vec<&'static str> {
+    let mut c = COLUMNS.to_vec();
+    if hands {
+        c.extend(HAND_COLUMNS);
+    }
+    c
+}
+
 fn quat_text(q: &Quat) -> String {
     let a = q.to_array();
     format!("{:.12} {:.12} {:.12} {:.12}", a[0], a[1], a[2], a[3])
 }
 
-/// The demonstration as text in the current format version.
+/// The demonstration as text: format version 2 with the hand-point metadata and columns when
+/// the demo has hand points, version 1 (byte for byte as before) otherwise.
 pub fn write_demo(demo: &Demo) -> String {
     let m = &demo.model;
     let [l, r] = &m.arms;
     let mut s = String::new();
     let v3 = |v: &[f64; 3]| format!("{:.9} {:.9} {:.9}", v[0], v[1], v[2]);
-    let _ = writeln!(s, "# {DEMO_MAGIC} {DEMO_FORMAT_VERSION}");
+    let version = if demo.hands.is_some() {
+        DEMO_FORMAT_VERSION
+    } else {
+        DEMO_FORMAT_VERSION_V1
+    };
+    let _ = writeln!(s, "# {DEMO_MAGIC} {version}");
     let _ = writeln!(s, "# subject: {}", demo.subject.replace('\n', " "));
     let _ = writeln!(s, "# upper_arm: {:.9} {:.9}", l.upper_arm, r.upper_arm);
     let _ = writeln!(s, "# forearm: {:.9} {:.9}", l.forearm, r.forearm);
@@ -130,11 +200,21 @@ pub fn write_demo(demo: &Demo) -> String {
         v3(&m.tracker_position),
         quat_text(&m.tracker_orientation)
     );
-    let _ = writeln!(s, "{}", COLUMNS.join(" "));
-    for (t, a) in demo.times.iter().zip(&demo.angles) {
+    if demo.hands.is_some() {
+        for (side, a) in [("left", l), ("right", r)] {
+            let _ = writeln!(s, "# hand_points_{side}: {} {}", v3(&a.tip), v3(&a.thumb));
+        }
+    }
+    let _ = writeln!(s, "{}", all_columns(demo.hands.is_some()).join(" "));
+    for (k, (t, a)) in demo.times.iter().zip(&demo.angles).enumerate() {
         let _ = write!(s, "{t:.6}");
         for v in a {
             let _ = write!(s, " {v:.6}");
+        }
+        if let Some(h) = &demo.hands {
+            for v in &h[k] {
+                let _ = write!(s, " {v:.5}");
+            }
         }
         s.push('\n');
     }
@@ -183,14 +263,26 @@ fn numbers<const N: usize>(
     text: &str,
     offset: usize,
 ) -> Result<[f64; N], LearnError> {
+    let mut out = [0.0; N];
+    numbers_into(cur, text, offset, &mut out)?;
+    Ok(out)
+}
+
+/// Parses exactly `out.len()` finite numbers.
+fn numbers_into(
+    cur: &Cursor<'_>,
+    text: &str,
+    offset: usize,
+    out: &mut [f64],
+) -> Result<(), LearnError> {
     let f = fields(text, offset);
-    if f.len() != N {
+    let n = out.len();
+    if f.len() != n {
         return Err(cur.err(
             offset + 1,
-            format!("expected {N} numbers, found {}", f.len()),
+            format!("expected {n} numbers, found {}", f.len()),
         ));
     }
-    let mut out = [0.0; N];
     for (o, (col, s)) in out.iter_mut().zip(f) {
         let v: f64 = s
             .parse()
@@ -200,7 +292,7 @@ fn numbers<const N: usize>(
         }
         *o = v;
     }
-    Ok(out)
+    Ok(())
 }
 
 fn quat_field(cur: &Cursor<'_>, text: &str, offset: usize) -> Result<Quat, LearnError> {
@@ -209,19 +301,24 @@ fn quat_field(cur: &Cursor<'_>, text: &str, offset: usize) -> Result<Quat, Learn
 }
 
 /// Parses demonstration text; `source_name` names it in errors (e.g. the file path).
-/// Errors carry the 1-based line and column; NaN, time going backwards and too few samples
-/// are refused, as is any version other than [`DEMO_FORMAT_VERSION`].
+/// Errors carry the 1-based line and column; NaN, time going backwards, too few samples and
+/// a sample line with the wrong number of columns are refused, as is any version other than
+/// 1 and 2. Version 2 has the hand-point columns when its header names them (or, without a
+/// header, when its first sample line has 21 numbers); version 1 never has them.
 pub fn parse_demo(text: &str, source_name: &str) -> Result<Demo, LearnError> {
     let mut model = HumanModel::default();
     let mut subject = String::new();
     let mut have_lengths = (false, false);
     let mut times = Vec::new();
     let mut angles = Vec::new();
+    let mut hands: Vec<[f64; HAND_VALUES_PER_SAMPLE]> = Vec::new();
     let mut cur = Cursor {
         source: source_name,
         line: 0,
     };
-    let mut seen_version = false;
+    let mut version = None;
+    // whether the sample lines carry hand points (decided by the version, header or first line)
+    let mut with_hands: Option<bool> = None;
     for (i, raw) in text.lines().enumerate() {
         cur.line = i + 1;
         let line = raw.trim_end();
@@ -230,7 +327,7 @@ pub fn parse_demo(text: &str, source_name: &str) -> Result<Demo, LearnError> {
         if body.is_empty() {
             continue;
         }
-        if !seen_version {
+        let Some(found) = version else {
             let Some(rest) = body.strip_prefix('#') else {
                 return Err(cur.err(
                     lead + 1,
@@ -243,14 +340,17 @@ pub fn parse_demo(text: &str, source_name: &str) -> Result<Demo, LearnError> {
                     let found: u32 = v
                         .parse()
                         .map_err(|_| cur.err(*col, format!("version `{v}` is not an integer")))?;
-                    if found != DEMO_FORMAT_VERSION {
+                    if found != DEMO_FORMAT_VERSION && found != DEMO_FORMAT_VERSION_V1 {
                         return Err(LearnError::FormatVersion {
                             what: "demonstration",
                             found,
                             supported: DEMO_FORMAT_VERSION,
                         });
                     }
-                    seen_version = true;
+                    if found == DEMO_FORMAT_VERSION_V1 {
+                        with_hands = Some(false);
+                    }
+                    version = Some(found);
                     continue;
                 }
                 _ => {
@@ -260,7 +360,7 @@ pub fn parse_demo(text: &str, source_name: &str) -> Result<Demo, LearnError> {
                     ))
                 }
             }
-        }
+        };
         if let Some(rest) = body.strip_prefix('#') {
             let Some(colon) = rest.find(':') else {
                 continue; // a plain comment
@@ -288,6 +388,15 @@ pub fn parse_demo(text: &str, source_name: &str) -> Result<Demo, LearnError> {
                 "arm_base_right" => model.arms[1].base = quat_field(&cur, value, off)?,
                 "hand_left" => model.arms[0].hand = quat_field(&cur, value, off)?,
                 "hand_right" => model.arms[1].hand = quat_field(&cur, value, off)?,
+                "hand_points_left" | "hand_points_right" => {
+                    let v = numbers::<6>(&cur, value, off)?;
+                    let arm = &mut model.arms[usize::from(key == "hand_points_right")];
+                    arm.tip = [v[0], v[1], v[2]];
+                    arm.thumb = [v[3], v[4], v[5]];
+                    if let Err(e) = arm.validate(key) {
+                        return Err(cur.err(off + 1, e.to_string()));
+                    }
+                }
                 "tracker_to_base" => {
                     let v = numbers::<7>(&cur, value, off)?;
                     model.tracker_position = [v[0], v[1], v[2]];
@@ -301,15 +410,36 @@ pub fn parse_demo(text: &str, source_name: &str) -> Result<Demo, LearnError> {
         if body.starts_with(|c: char| c.is_ascii_alphabetic()) && times.is_empty() {
             // the column header
             let f = fields(body, lead);
-            if f.len() != COLUMNS.len() || f.iter().zip(COLUMNS).any(|((_, a), b)| *a != b) {
-                return Err(cur.err(
-                    lead + 1,
-                    format!("expected the header `{}`", COLUMNS.join(" ")),
-                ));
+            let matches = |hands: bool| {
+                let c = all_columns(hands);
+                f.len() == c.len() && f.iter().zip(&c).all(|((_, a), b)| a == b)
+            };
+            let expected = match with_hands {
+                Some(false) => vec![false],
+                _ => vec![false, true],
+            };
+            match expected.iter().find(|h| matches(**h)) {
+                Some(h) => with_hands = Some(*h),
+                None => {
+                    let want: Vec<String> =
+                        expected.iter().map(|h| all_columns(*h).join(" ")).collect();
+                    return Err(cur.err(
+                        lead + 1,
+                        format!(
+                            "expected the header `{}` (format version {found})",
+                            want.join("` or `")
+                        ),
+                    ));
+                }
             }
             continue;
         }
-        let v = numbers::<9>(&cur, body, lead)?;
+        let hands_here = *with_hands.get_or_insert_with(|| {
+            fields(body, lead).len() == COLUMNS.len() + HAND_VALUES_PER_SAMPLE
+        });
+        let mut v = [0.0; 1 + ANGLES_PER_SAMPLE + HAND_VALUES_PER_SAMPLE];
+        let width = if hands_here { v.len() } else { COLUMNS.len() };
+        numbers_into(&cur, body, lead, &mut v[..width])?;
         if let Some(prev) = times.last() {
             if v[0] <= *prev {
                 return Err(LearnError::TimeNotIncreasing {
@@ -322,10 +452,15 @@ pub fn parse_demo(text: &str, source_name: &str) -> Result<Demo, LearnError> {
         }
         times.push(v[0]);
         let mut a = [0.0; ANGLES_PER_SAMPLE];
-        a.copy_from_slice(&v[1..]);
+        a.copy_from_slice(&v[1..COLUMNS.len()]);
         angles.push(a);
+        if hands_here {
+            let mut h = [0.0; HAND_VALUES_PER_SAMPLE];
+            h.copy_from_slice(&v[COLUMNS.len()..]);
+            hands.push(h);
+        }
     }
-    if !seen_version {
+    if version.is_none() {
         return Err(LearnError::Parse {
             source_name: source_name.to_string(),
             line: 1,
@@ -348,6 +483,7 @@ pub fn parse_demo(text: &str, source_name: &str) -> Result<Demo, LearnError> {
         model,
         times,
         angles,
+        hands: (with_hands == Some(true)).then_some(hands),
     };
     demo.validate()?;
     Ok(demo)

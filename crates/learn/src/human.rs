@@ -15,7 +15,21 @@
 //!
 //! A 4-dof arm cannot produce an arbitrary 6-dof wrist pose: for a given wrist position the
 //! orientation has one free parameter (the elbow swivel), so the demonstrated orientations are
-//! approximate. This is expected (refinement corrects it).
+//! approximate.
+//!
+//! # Hand points (demo format v2)
+//! A Kinect-2-class tracker also reports each hand's *tip* and *thumb* points. With their
+//! offsets `o_tip`, `o_thumb` in the hand frame (`HumanArm::tip`, `HumanArm::thumb`, from the
+//! grasp point), the hand frame is estimated per sample by [`HumanArm::hand_from_points`]:
+//! the points relative to the arm model's wrist, in the forearm frame, `l = R_f^T (x - p)`,
+//! are matched to the offsets by the weighted Wahba problem
+//! `min_H' w_d |l_d - H' o_d|^2 + w_m |l_m - H' o_m|^2 + w_f |H' - H|_F^2 / 2`
+//! with the difference `d = tip - thumb` (free of the wrist position error, weight
+//! `1 / (2 s_x^2)`), the midpoint `m = (tip + thumb) / 2` relative to the wrist (weight
+//! `1 / (s_x^2 / 2 + s_p^2)`, `s_x` the point noise, `s_p` the arm model's wrist position
+//! error) and a weak prior on the calibrated hand frame `H` (the forearm-based orientation,
+//! the fallback when the points are degenerate). Solved in closed form by the SVD. The wrist
+//! orientation is then `q = R_f H'`; the position stays the arm model's.
 
 use crate::LearnError;
 use nalgebra::{Matrix3, Rotation3, Vector3};
@@ -39,6 +53,41 @@ pub struct HumanArm {
     pub base: Quat,
     /// Hand frame `H`: the TCP-equivalent frame in the forearm frame (w, x, y, z).
     pub hand: Quat,
+    /// The tracker's hand-tip point in the hand frame, from the grasp point (m).
+    #[serde(default = "default_tip_left")]
+    pub tip: [f64; 3],
+    /// The tracker's thumb point in the hand frame, from the grasp point (m).
+    #[serde(default = "default_thumb_left")]
+    pub thumb: [f64; 3],
+}
+
+/// Default hand-tip offset of the left hand in its hand (TCP) frame: the fingers along the
+/// approach axis `z`, curled 3 cm to `+y` around the part (m).
+pub const DEFAULT_TIP_LEFT: [f64; 3] = [0.0, 0.03, 0.08];
+/// Default thumb offset of the left hand: 4 cm towards the part along `x`, 3 cm to `-y`,
+/// 5 cm along the approach axis (m).
+pub const DEFAULT_THUMB_LEFT: [f64; 3] = [0.04, -0.03, 0.05];
+/// Default hand-tip offset of the right hand (the left hand mirrored in `y`).
+pub const DEFAULT_TIP_RIGHT: [f64; 3] = [0.0, -0.03, 0.08];
+/// Default thumb offset of the right hand (the left hand mirrored in `y`).
+pub const DEFAULT_THUMB_RIGHT: [f64; 3] = [0.04, 0.03, 0.05];
+
+fn default_tip_left() -> [f64; 3] {
+    DEFAULT_TIP_LEFT
+}
+fn default_thumb_left() -> [f64; 3] {
+    DEFAULT_THUMB_LEFT
+}
+
+/// Weights of the hand-point orientation estimate (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandPointWeights {
+    /// Noise of a tracked hand point, per axis (m): `s_x`.
+    pub point_sigma: f64,
+    /// Error of the arm model's wrist position, per axis (m): `s_p`.
+    pub wrist_sigma: f64,
+    /// Weight `w_f` of the prior on the calibrated hand frame (dimensionless; small).
+    pub prior_weight: f64,
 }
 
 /// Both arms and the tracker calibration.
@@ -71,16 +120,21 @@ impl Default for HumanModel {
     /// identity until calibrated (see [`crate::synth::calibrated_model`]).
     fn default() -> Self {
         let facing = Quat::from_axis_angle(&Vector3::z(), std::f64::consts::PI).expect("axis");
-        let arm = |y: f64, hand: Quat| HumanArm {
+        let arm = |y: f64, tip: [f64; 3], thumb: [f64; 3]| HumanArm {
             // base (0.25, y, 1.2) seen from the tracker at (1.5, 0, 0) rotated by 180 deg about z
             shoulder: [1.25, -y, 1.2],
             upper_arm: 0.33,
             forearm: 0.38,
             base: facing.conj(),
-            hand,
+            hand: Quat::IDENTITY,
+            tip,
+            thumb,
         };
         HumanModel {
-            arms: [arm(0.2, Quat::IDENTITY), arm(-0.2, Quat::IDENTITY)],
+            arms: [
+                arm(0.2, DEFAULT_TIP_LEFT, DEFAULT_THUMB_LEFT),
+                arm(-0.2, DEFAULT_TIP_RIGHT, DEFAULT_THUMB_RIGHT),
+            ],
             tracker_position: [1.5, 0.0, 0.0],
             tracker_orientation: facing,
         }
@@ -99,6 +153,13 @@ impl HumanArm {
         }
         if self.shoulder.iter().any(|v| !v.is_finite()) {
             return bad("shoulder position is not finite".into());
+        }
+        if self.tip.iter().chain(&self.thumb).any(|v| !v.is_finite()) {
+            return bad("hand-point offsets are not finite".into());
+        }
+        let (t, b) = (Vector3::from(self.tip), Vector3::from(self.thumb));
+        if (t - b).norm() < 1e-3 || t.cross(&b).norm() < 1e-6 {
+            return bad("hand-point offsets must be distinct and not collinear with the grasp point".into());
         }
         Ok(())
     }
@@ -121,6 +182,59 @@ impl HumanArm {
     /// Forearm frame `R_f` (tracker frame) for `a`.
     pub fn forearm_frame(&self, a: &[f64]) -> Quat {
         quat_of(&(self.shoulder_rotation(a) * rz(a[3])))
+    }
+
+    /// The tracker's tip and thumb points (tracker frame) of a hand at TCP pose `(p, q)`
+    /// (tracker frame).
+    pub fn hand_points(&self, p: &Vector3<f64>, q: &Quat) -> [Vector3<f64>; 2] {
+        [
+            p + q.rotate(&Vector3::from(self.tip)),
+            p + q.rotate(&Vector3::from(self.thumb)),
+        ]
+    }
+
+    /// The hand points of a sample relative to the arm model's wrist, in the forearm frame:
+    /// `[tip (3), thumb (3)]` from `points = [tip, thumb]` (tracker frame) and the angles `a`.
+    pub fn local_points(&self, a: &[f64], points: &[f64]) -> [f64; 6] {
+        let (p, _) = self.forward(a);
+        let rf = rot(&self.forearm_frame(a)).transpose();
+        let mut out = [0.0; 6];
+        for j in 0..2 {
+            let x = Vector3::new(points[3 * j], points[3 * j + 1], points[3 * j + 2]);
+            let l = rf * (x - p);
+            out[3 * j..3 * j + 3].copy_from_slice(l.as_slice());
+        }
+        out
+    }
+
+    /// The hand frame `H'` (in the forearm frame) estimated from the local hand points
+    /// `local = [tip (3), thumb (3)]` (see [`HumanArm::local_points`] and the module docs).
+    pub fn hand_from_points(&self, local: &[f64], w: &HandPointWeights) -> Quat {
+        let (lt, lb) = (
+            Vector3::new(local[0], local[1], local[2]),
+            Vector3::new(local[3], local[4], local[5]),
+        );
+        let (ot, ob) = (Vector3::from(self.tip), Vector3::from(self.thumb));
+        let sx2 = w.point_sigma * w.point_sigma;
+        let sp2 = w.wrist_sigma * w.wrist_sigma;
+        let wd = 1.0 / (2.0 * sx2).max(1e-12);
+        let wm = 1.0 / (0.5 * sx2 + sp2).max(1e-12);
+        let b = (lt - lb) * (ot - ob).transpose() * wd
+            + (lt + lb) * (ot + ob).transpose() * (0.25 * wm)
+            + rot(&self.hand) * w.prior_weight;
+        wahba(&b).map(|m| quat_of(&m)).unwrap_or(self.hand)
+    }
+
+    /// Wrist pose (tracker frame) for angles `a` with the hand frame estimated from the local
+    /// hand points (position from the arm model, orientation `R_f H'`).
+    pub fn forward_with_points(
+        &self,
+        a: &[f64],
+        local: &[f64],
+        w: &HandPointWeights,
+    ) -> (Vector3<f64>, Quat) {
+        let (p, _) = self.forward(a);
+        (p, self.forearm_frame(a) * self.hand_from_points(local, w))
     }
 
     /// Inverse kinematics of the wrist *position* (tracker frame) with elbow swivel `phi`
@@ -162,6 +276,16 @@ impl HumanArm {
     }
 }
 
+/// The rotation `R` maximising `tr(R^T B)` (Wahba's problem, `B = sum w v r^T`), or `None`
+/// when the SVD fails.
+fn wahba(b: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+    let svd = b.svd(true, true);
+    let (u, vt) = (svd.u?, svd.v_t?);
+    let d = (u * vt).determinant().signum();
+    let r = u * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d)) * vt;
+    r.iter().all(|v| v.is_finite()).then_some(r)
+}
+
 impl HumanModel {
     /// Checks both arms.
     pub fn validate(&self) -> Result<(), LearnError> {
@@ -200,6 +324,23 @@ impl HumanModel {
     pub fn wrist_poses(&self, angles: &[f64]) -> [Pose; 2] {
         let f = |i: usize| {
             let (p, q) = self.arms[i].forward(&angles[4 * i..4 * i + 4]);
+            self.to_base(&p, &q)
+        };
+        [f(0), f(1)]
+    }
+
+    /// Both wrist poses (robot base frame) with the hand orientations estimated from the
+    /// local hand points of one sample (`local`: left tip, left thumb, right tip, right thumb,
+    /// each relative to its wrist in its forearm frame, see [`HumanArm::local_points`]).
+    pub fn wrist_poses_with_points(
+        &self,
+        angles: &[f64],
+        local: &[f64],
+        w: &HandPointWeights,
+    ) -> [Pose; 2] {
+        let f = |i: usize| {
+            let (p, q) =
+                self.arms[i].forward_with_points(&angles[4 * i..4 * i + 4], &local[6 * i..6 * i + 6], w);
             self.to_base(&p, &q)
         };
         [f(0), f(1)]

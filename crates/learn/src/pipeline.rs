@@ -6,7 +6,8 @@
 //!
 //! Every step is a pure function of its inputs, so notebooks can run and plot them one by one.
 
-use crate::format::Demo;
+use crate::format::{Demo, HAND_VALUES_PER_SAMPLE};
+use crate::human::HandPointWeights;
 use crate::LearnError;
 use nalgebra::Vector3;
 use pbd_dmp::{BimanualDmp, DmpSettings};
@@ -45,6 +46,46 @@ pub struct LearnSettings {
     pub segmentation_smoothing: f64,
     /// RBFs per dimension of the SS-DMPs (eq. 13-15).
     pub n_basis: usize,
+    /// Estimate the hand orientations from the tracker's hand points when a demo has them
+    /// (format v2); `false` uses the forearm frame and the fixed hand calibration throughout.
+    #[serde(default = "yes")]
+    pub use_hand_points: bool,
+    /// Noise of a tracked hand point per axis (m), a weight of the hand-frame estimate.
+    #[serde(default = "default_hand_point_sigma")]
+    pub hand_point_sigma: f64,
+    /// Error of the arm model's wrist position per axis (m), a weight of the estimate.
+    #[serde(default = "default_wrist_sigma")]
+    pub wrist_sigma: f64,
+    /// Weight of the prior on the calibrated hand frame (the forearm-based orientation).
+    #[serde(default = "default_hand_prior_weight")]
+    pub hand_prior_weight: f64,
+    /// Smallest deviation the Hampel filter treats as an outlier on the hand points (m).
+    #[serde(default = "default_hand_hampel_floor")]
+    pub hand_hampel_floor: f64,
+    /// Gaussian smoothing of the hand points in the forearm frame before the orientation
+    /// estimate (s, standard deviation; 0: none).
+    #[serde(default = "default_hand_smoothing")]
+    pub hand_smoothing: f64,
+}
+
+fn default_hand_smoothing() -> f64 {
+    std::env::var("HS").ok().and_then(|v| v.parse().ok()).unwrap_or(0.1)
+}
+
+fn yes() -> bool {
+    true
+}
+fn default_hand_point_sigma() -> f64 {
+    0.012
+}
+fn default_wrist_sigma() -> f64 {
+    0.03
+}
+fn default_hand_prior_weight() -> f64 {
+    0.05
+}
+fn default_hand_hampel_floor() -> f64 {
+    0.03
 }
 
 impl Default for LearnSettings {
@@ -63,6 +104,12 @@ impl Default for LearnSettings {
             min_segment: 0.8,
             noise_floor_quantile: 0.0,
             n_basis: 80,
+            use_hand_points: true,
+            hand_point_sigma: default_hand_point_sigma(),
+            wrist_sigma: default_wrist_sigma(),
+            hand_prior_weight: default_hand_prior_weight(),
+            hand_hampel_floor: default_hand_hampel_floor(),
+            hand_smoothing: default_hand_smoothing(),
         }
     }
 }
@@ -80,6 +127,19 @@ impl LearnSettings {
         self.rate = r;
         self
     }
+    pub fn with_hand_points(mut self, on: bool) -> Self {
+        self.use_hand_points = on;
+        self
+    }
+
+    /// The weights of the hand-point orientation estimate.
+    pub fn hand_weights(&self) -> HandPointWeights {
+        HandPointWeights {
+            point_sigma: self.hand_point_sigma,
+            wrist_sigma: self.wrist_sigma,
+            prior_weight: self.hand_prior_weight,
+        }
+    }
 
     /// Checks every field.
     pub fn validate(&self) -> Result<(), LearnError> {
@@ -95,6 +155,24 @@ impl LearnSettings {
         }
         if !(self.pause_threshold > 0.0 && self.pause_threshold < 1.0) {
             return bad("pause_threshold", self.pause_threshold, "must be in (0, 1)");
+        }
+        for (name, v) in [
+            ("hand_point_sigma", self.hand_point_sigma),
+            ("wrist_sigma", self.wrist_sigma),
+            ("hand_prior_weight", self.hand_prior_weight),
+            ("hand_hampel_floor", self.hand_hampel_floor),
+            ("hand_smoothing", self.hand_smoothing),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(name, v, "must be finite and >= 0");
+            }
+        }
+        if self.hand_point_sigma + self.wrist_sigma <= 0.0 {
+            return bad(
+                "hand_point_sigma",
+                self.hand_point_sigma,
+                "hand_point_sigma + wrist_sigma must be > 0",
+            );
         }
         if !(self.hampel_sigmas.is_finite() && self.hampel_sigmas > 0.0) {
             return bad(
@@ -150,6 +228,34 @@ fn hampel(x: &mut [f64], half: usize, sigmas: f64, floor: f64) -> usize {
     count
 }
 
+/// Gaussian smoothing (standard deviation `sigma` s) of samples `x` at increasing `times`
+/// (non-uniform: dropped frames are fine).
+fn gauss_smooth(times: &[f64], x: &[f64], sigma: f64) -> Vec<f64> {
+    if sigma <= 0.0 {
+        return x.to_vec();
+    }
+    let n = x.len();
+    let (mut a, mut b) = (0, 0);
+    (0..n)
+        .map(|k| {
+            let t = times[k];
+            while times[a] < t - 3.0 * sigma {
+                a += 1;
+            }
+            while b < n && times[b] <= t + 3.0 * sigma {
+                b += 1;
+            }
+            let (mut s, mut ws) = (0.0, 0.0);
+            for j in a..b {
+                let w = (-0.5 * ((times[j] - t) / sigma).powi(2)).exp();
+                s += w * x[j];
+                ws += w;
+            }
+            s / ws
+        })
+        .collect()
+}
+
 fn unwrap(x: &mut [f64]) {
     for k in 1..x.len() {
         let d = x[k] - x[k - 1];
@@ -196,6 +302,12 @@ fn continuous(coop: &mut [CoopPose]) {
 /// resamples it on a uniform grid (dropped frames are interpolated), maps the angles to
 /// wrist poses with the demo's human model and the wrist poses to absolute and relative
 /// coordinates (eq. 1-5).
+///
+/// With hand points (format v2, `settings.use_hand_points`), the points are taken relative
+/// to the arm model's wrist in its forearm frame (after the joint-angle outlier filter), a
+/// Hampel filter per coordinate (floor `hand_hampel_floor`) removes bad samples, they are
+/// resampled with the angles and each wrist orientation is estimated from them
+/// ([`crate::human::HumanArm::hand_from_points`]); positions stay the arm model's.
 pub fn observe_demo(demo: &Demo, settings: &LearnSettings) -> Result<Observed, LearnError> {
     settings.validate()?;
     demo.validate()?;
@@ -216,12 +328,47 @@ pub fn observe_demo(demo: &Demo, settings: &LearnSettings) -> Result<Observed, L
             settings.hampel_floor,
         );
     }
-    let mut flat = vec![0.0; n * 8];
+    let hands = demo.hands.as_ref().filter(|_| settings.use_hand_points);
+    let nh = if hands.is_some() {
+        HAND_VALUES_PER_SAMPLE
+    } else {
+        0
+    };
+    let dim = 8 + nh;
+    let mut flat = vec![0.0; n * dim];
     for k in 0..n {
         for j in 0..8 {
-            flat[k * 8 + j] = cols[j][k];
+            flat[k * dim + j] = cols[j][k];
         }
     }
+    if let Some(h) = hands {
+        let mut local = vec![vec![0.0; n]; nh];
+        let mut a = [0.0; 8];
+        for k in 0..n {
+            for j in 0..8 {
+                a[j] = cols[j][k];
+            }
+            for i in 0..2 {
+                let l = demo.model.arms[i].local_points(&a[4 * i..4 * i + 4], &h[k][6 * i..]);
+                for j in 0..6 {
+                    local[6 * i + j][k] = l[j];
+                }
+            }
+        }
+        for (j, c) in local.iter_mut().enumerate() {
+            outliers += hampel(
+                c,
+                settings.hampel_half_window,
+                settings.hampel_sigmas,
+                settings.hand_hampel_floor,
+            );
+            let c = gauss_smooth(&demo.times, c, settings.hand_smoothing);
+            for k in 0..n {
+                flat[k * dim + 8 + j] = c[k];
+            }
+        }
+    }
+    let weights = settings.hand_weights();
     let t0 = demo.times[0];
     let rel: Vec<f64> = demo.times.iter().map(|t| t - t0).collect();
     let dur = rel[n - 1];
@@ -230,11 +377,16 @@ pub fn observe_demo(demo: &Demo, settings: &LearnSettings) -> Result<Observed, L
     let mut times = Vec::with_capacity(m);
     let mut arms = Vec::with_capacity(m);
     let mut coop = Vec::with_capacity(m);
-    let mut a = [0.0; 8];
+    let mut a = vec![0.0; dim];
     for k in 0..m {
         let t = if k + 1 == m { dur } else { k as f64 * dt };
-        interp(&rel, &flat, 8, t, &mut a);
-        let w = demo.model.wrist_poses(&a);
+        interp(&rel, &flat, dim, t, &mut a);
+        let w = if hands.is_some() {
+            demo.model
+                .wrist_poses_with_points(&a[..8], &a[8..], &weights)
+        } else {
+            demo.model.wrist_poses(&a)
+        };
         let prev = coop.last().map(|c: &CoopPose| c.q_a);
         coop.push(coop_branch(&w[0], &w[1], prev.as_ref()));
         arms.push(w);
@@ -713,7 +865,13 @@ pub fn speeds(nominal: &Nominal) -> Vec<[f64; 3]> {
 pub fn segment(nominal: &Nominal, settings: &LearnSettings, alpha_x: f64) -> Vec<Segment> {
     let n = nominal.times.len();
     let heavy = smooth(nominal, settings.segmentation_smoothing);
-    let v = speeds(&heavy);
+    let mut v = speeds(&heavy);
+    if let Some(rs) = std::env::var("RS").ok().and_then(|v| v.parse::<f64>().ok()) {
+        let rot = speeds(&smooth(nominal, rs));
+        for (a, b) in v.iter_mut().zip(&rot) {
+            a[2] = b[2];
+        }
+    }
     // per channel: subtract the noise floor (a low percentile: every channel rests for a
     // good part of the task) and normalise by the peak
     let mut floor = [0.0f64; 3];

@@ -16,6 +16,16 @@
 //! orientation) gives noiseless joint angles, and each demo then gets its own speed, time
 //! warps, pause lengths, small path deviations, tracker noise (white + correlated,
 //! ~1-3 cm at the wrist) and dropped frames.
+//!
+//! The tracker's hand tip and thumb points (demo format v2) are generated from the *intended*
+//! TCP pose of each sample through the tracker calibration and the hand-point offsets of the
+//! model ([`crate::human::HumanArm::tip`]), with Kinect-like noise on each coordinate: white
+//! (`hand_point_noise`, 8 mm per axis) plus correlated AR(1) (`hand_point_correlated`, 6 mm
+//! per axis, correlation time `hand_point_correlation_time` = 0.3 s), i.e. ~17 mm 3-D RMS per
+//! point, which gives a per-sample orientation error of ~10 deg from the points alone (the
+//! tip-thumb distance is ~8 cm). Dropped frames drop the hand points with the angles. The
+//! hand points use their own random stream (derived from the demo's state without advancing
+//! it), so the joint angles, timing and ground truth are those of a set without hand points.
 
 use crate::format::Demo;
 use crate::human::HumanModel;
@@ -219,6 +229,22 @@ pub struct SynthSettings {
     pub drop_probability: f64,
     /// Time-stamp jitter (s, standard deviation).
     pub time_jitter: f64,
+    /// Whether the tracker reports the hands' tip and thumb points (demo format v2).
+    #[serde(default)]
+    pub hand_points: bool,
+    /// White noise on each hand-point coordinate (m, standard deviation).
+    #[serde(default)]
+    pub hand_point_noise: f64,
+    /// Correlated (AR(1)) noise on each hand-point coordinate (m, stationary std).
+    #[serde(default)]
+    pub hand_point_correlated: f64,
+    /// Correlation time of the hand points' correlated noise (s).
+    #[serde(default = "default_hand_correlation_time")]
+    pub hand_point_correlation_time: f64,
+}
+
+fn default_hand_correlation_time() -> f64 {
+    0.3
 }
 
 impl Default for SynthSettings {
@@ -236,6 +262,10 @@ impl Default for SynthSettings {
             correlation_time: 0.25,
             drop_probability: 0.03,
             time_jitter: 0.002,
+            hand_points: true,
+            hand_point_noise: 0.008,
+            hand_point_correlated: 0.006,
+            hand_point_correlation_time: default_hand_correlation_time(),
         }
     }
 }
@@ -366,6 +396,8 @@ pub struct DemoOptions {
     pub spike: bool,
     /// Drop a burst of consecutive frames in the middle (count).
     pub drop_burst: usize,
+    /// Add one bad hand-point sample (the tracker puts one hand's tip 15 cm off).
+    pub hand_glitch: bool,
 }
 
 /// Generates one demonstration and its ground truth.
@@ -453,16 +485,37 @@ pub fn generate_demo(
     };
     let spike_joint = (rng.next_u64() % 8) as usize;
     let mut spiked = false;
+    // the hand points' own stream: the joint angles stay those of a set without hand points
+    let mut hrng = Rng(rng.0 ^ 0x5DEE_CE66_D1CE_4E5B);
+    let hand_alpha = (-dt / s.hand_point_correlation_time.max(1e-9)).exp();
+    let mut hand_corr = [0.0f64; 12];
+    let mut hands = Vec::new();
+    let glitch_at = options.hand_glitch.then(|| hrng.range(0.3, 0.7));
+    let glitch_side = (hrng.next_u64() % 2) as usize;
+    let mut glitched = false;
     for k in 0..n {
         let tk = k as f64 * dt;
         let c = pose_at(task, &pieces, tk);
         let (l, r) = arms_from_absolute_relative(&c);
         let mut a = [0.0; 8];
+        let mut h = [0.0; 12];
         for (i, pose) in [l, r].iter().enumerate() {
             let (p, q) = model.to_tracker(pose);
             let (ai, ph) = human_ik(model, i, &p, &q, phi[i]);
             phi[i] = ph;
             a[4 * i..4 * i + 4].copy_from_slice(&ai);
+            for (j, x) in model.arms[i].hand_points(&p, &q).iter().enumerate() {
+                h[6 * i + 3 * j..6 * i + 3 * j + 3].copy_from_slice(x.as_slice());
+            }
+        }
+        if s.hand_points {
+            for (j, v) in h.iter_mut().enumerate() {
+                hand_corr[j] = hand_alpha * hand_corr[j]
+                    + (1.0 - hand_alpha * hand_alpha).sqrt()
+                        * s.hand_point_correlated
+                        * hrng.normal();
+                *v += hand_corr[j] + s.hand_point_noise * hrng.normal();
+            }
         }
         for (j, v) in a.iter_mut().enumerate() {
             corr[j] = down_alpha * corr[j]
@@ -480,10 +533,19 @@ pub fn generate_demo(
                 spiked = true;
             }
         }
+        if let Some(f) = glitch_at {
+            if !glitched && tk >= f * duration {
+                // one hand's tip jumps 15 cm (e.g. to the other hand or the part)
+                h[6 * glitch_side] += 0.12;
+                h[6 * glitch_side + 2] -= 0.09;
+                glitched = true;
+            }
+        }
         let jitter = (s.time_jitter * rng.normal()).clamp(-0.3 * dt, 0.3 * dt);
         let stamp = clock0 + tk + if k == 0 { 0.0 } else { jitter };
         times.push(stamp);
         angles.push(a);
+        hands.push(h);
         tcp.push(pose14(&l, &r));
     }
     let span = [times[0], *times.last().expect("samples")];
@@ -493,6 +555,7 @@ pub fn generate_demo(
         model: *model,
         times: times.clone(),
         angles,
+        hands: s.hand_points.then_some(hands),
     };
     let truth = DemoTruth {
         times,

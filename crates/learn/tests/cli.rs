@@ -52,7 +52,7 @@ fn bad_input_exits_with_a_message() {
     let dir = std::env::temp_dir().join(format!("pbd-learn-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let f = dir.join("a.demo");
-    std::fs::write(&f, "# pbd-demo 2\n").unwrap();
+    std::fs::write(&f, "# pbd-demo 3\n").unwrap();
     let o = bin()
         .args([
             "observe",
@@ -63,7 +63,7 @@ fn bad_input_exits_with_a_message() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("format version 2"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("format version 3"));
     let o = bin().arg("frobnicate").output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(dir);

@@ -20,8 +20,7 @@ fn small_demo() -> pbd_learn::Demo {
     )
     .demos
     .remove(0);
-    d.times.truncate(20);
-    d.angles.truncate(20);
+    d.truncate(20);
     d
 }
 
@@ -132,7 +131,7 @@ fn too_few_samples_unknown_version_and_missing_lengths() {
         parse_demo(&text, "f"),
         Err(LearnError::FormatVersion {
             found: 3,
-            supported: 1,
+            supported: 2,
             ..
         })
     ));

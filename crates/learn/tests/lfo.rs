@@ -145,6 +145,7 @@ fn robust_to_drops_spikes_and_different_speeds() {
         DemoOptions {
             spike: true,
             drop_burst: 5,
+            hand_glitch: true,
         },
         DemoOptions::default(),
     ];
@@ -246,8 +247,7 @@ fn tiny_demos_give_a_typed_error_or_a_skill_never_a_panic() {
     let model = load_model(&default_urdf()).unwrap();
     for keep in [2usize, 3, 5] {
         for d in set.demos.iter_mut() {
-            d.times.truncate(keep);
-            d.angles.truncate(keep);
+            d.truncate(keep);
         }
         let r = learn(
             &set.demos,
