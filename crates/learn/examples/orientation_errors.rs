@@ -24,20 +24,31 @@ fn show(e: &Option<PoseError>) -> String {
 
 fn main() {
     for hands in [false, true] {
-        println!("hand points {}", if hands { "used" } else { "ignored (before)" });
+        println!(
+            "hand points {}",
+            if hands { "used" } else { "ignored (before)" }
+        );
         run(&LearnSettings::default().with_hand_points(hands));
     }
 }
 
 fn run(s: &LearnSettings) {
-    let s = *s;
+    let mut s = *s;
+    if let Some(v) = std::env::var("RS").ok().and_then(|v| v.parse().ok()) {
+        s.hand_rotation_smoothing = v;
+    }
     let seeds: Vec<u64> = std::env::args()
         .skip(1)
         .filter_map(|a| a.parse().ok())
         .collect();
-    let seeds = if seeds.is_empty() { vec![2026, 1, 2, 3, 5] } else { seeds };
+    let seeds = if seeds.is_empty() {
+        vec![2026, 1, 2, 3, 5]
+    } else {
+        seeds
+    };
     for seed in seeds {
         let set = generate(seed, &SynthSettings::default());
+        let s = s.for_demos(&set.demos);
         let obs: Vec<_> = set
             .demos
             .iter()
@@ -52,15 +63,28 @@ fn run(s: &LearnSettings) {
             let h = smooth(&sm, s.segmentation_smoothing);
             let v = pbd_learn::pipeline::speeds(&h);
             for (k, x) in v.iter().enumerate().step_by(3) {
-                println!("    t {:5.2}  pa {:6.3} pr {:6.3} w {:6.3}", h.times[k], x[0], x[1], x[2]);
+                println!(
+                    "    t {:5.2}  pa {:6.3} pr {:6.3} w {:6.3}",
+                    h.times[k], x[0], x[1], x[2]
+                );
             }
+        }
+        let labels: Vec<&str> = seg.iter().map(|g| g.label.as_str()).collect();
+        if labels != pbd_learn::synth::TASK_LABELS {
+            println!("seed {seed:5}  labels {labels:?}");
         }
         if std::env::var("SEGMENTS").is_ok() {
             for g in &seg {
                 println!("    {:<20} {:6.2} .. {:6.2}", g.label, g.t_start, g.t_end);
             }
         }
-        println!("seed {seed:5}  relative insertion: {}", show(&e.relative_insertion));
-        println!("seed {seed:5}  absolute insertion: {}", show(&e.absolute_insertion));
+        println!(
+            "seed {seed:5}  relative insertion: {}",
+            show(&e.relative_insertion)
+        );
+        println!(
+            "seed {seed:5}  absolute insertion: {}",
+            show(&e.absolute_insertion)
+        );
     }
 }

@@ -159,7 +159,9 @@ impl HumanArm {
         }
         let (t, b) = (Vector3::from(self.tip), Vector3::from(self.thumb));
         if (t - b).norm() < 1e-3 || t.cross(&b).norm() < 1e-6 {
-            return bad("hand-point offsets must be distinct and not collinear with the grasp point".into());
+            return bad(
+                "hand-point offsets must be distinct and not collinear with the grasp point".into(),
+            );
         }
         Ok(())
     }
@@ -339,8 +341,11 @@ impl HumanModel {
         w: &HandPointWeights,
     ) -> [Pose; 2] {
         let f = |i: usize| {
-            let (p, q) =
-                self.arms[i].forward_with_points(&angles[4 * i..4 * i + 4], &local[6 * i..6 * i + 6], w);
+            let (p, q) = self.arms[i].forward_with_points(
+                &angles[4 * i..4 * i + 4],
+                &local[6 * i..6 * i + 6],
+                w,
+            );
             self.to_base(&p, &q)
         };
         [f(0), f(1)]

@@ -61,6 +61,7 @@ pub fn learn(
     progress: &mut dyn FnMut(Stage, usize, usize),
 ) -> Result<Learned, LearnError> {
     settings.validate()?;
+    let settings = &settings.for_demos(demos);
     if demos.len() < 2 {
         return Err(LearnError::TooFewDemos {
             got: demos.len(),

@@ -66,10 +66,22 @@ pub struct LearnSettings {
     /// estimate (s, standard deviation; 0: none).
     #[serde(default = "default_hand_smoothing")]
     pub hand_smoothing: f64,
+    /// Smoothing of the absolute rotation speed used by the segmentation (s; 0: the same as
+    /// `segmentation_smoothing`). [`crate::learn`] sets it to `hand_rotation_smoothing` when
+    /// the orientations come from hand points (their slow noise would hide the pauses).
+    #[serde(default)]
+    pub rotation_segmentation_smoothing: f64,
+    /// The value of `rotation_segmentation_smoothing` with hand points (s).
+    #[serde(default = "default_hand_rotation_smoothing")]
+    pub hand_rotation_smoothing: f64,
+}
+
+fn default_hand_rotation_smoothing() -> f64 {
+    0.3
 }
 
 fn default_hand_smoothing() -> f64 {
-    std::env::var("HS").ok().and_then(|v| v.parse().ok()).unwrap_or(0.1)
+    0.15
 }
 
 fn yes() -> bool {
@@ -110,6 +122,8 @@ impl Default for LearnSettings {
             hand_prior_weight: default_hand_prior_weight(),
             hand_hampel_floor: default_hand_hampel_floor(),
             hand_smoothing: default_hand_smoothing(),
+            rotation_segmentation_smoothing: 0.0,
+            hand_rotation_smoothing: default_hand_rotation_smoothing(),
         }
     }
 }
@@ -130,6 +144,17 @@ impl LearnSettings {
     pub fn with_hand_points(mut self, on: bool) -> Self {
         self.use_hand_points = on;
         self
+    }
+
+    /// The settings for a demo set: with `rotation_segmentation_smoothing` =
+    /// `hand_rotation_smoothing` when hand points are used (any demo has them and
+    /// `use_hand_points`), unchanged otherwise.
+    pub fn for_demos(&self, demos: &[Demo]) -> LearnSettings {
+        let mut s = *self;
+        if s.use_hand_points && demos.iter().any(|d| d.hands.is_some()) {
+            s.rotation_segmentation_smoothing = s.hand_rotation_smoothing;
+        }
+        s
     }
 
     /// The weights of the hand-point orientation estimate.
@@ -162,6 +187,11 @@ impl LearnSettings {
             ("hand_prior_weight", self.hand_prior_weight),
             ("hand_hampel_floor", self.hand_hampel_floor),
             ("hand_smoothing", self.hand_smoothing),
+            (
+                "rotation_segmentation_smoothing",
+                self.rotation_segmentation_smoothing,
+            ),
+            ("hand_rotation_smoothing", self.hand_rotation_smoothing),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(name, v, "must be finite and >= 0");
@@ -866,7 +896,8 @@ pub fn segment(nominal: &Nominal, settings: &LearnSettings, alpha_x: f64) -> Vec
     let n = nominal.times.len();
     let heavy = smooth(nominal, settings.segmentation_smoothing);
     let mut v = speeds(&heavy);
-    if let Some(rs) = std::env::var("RS").ok().and_then(|v| v.parse::<f64>().ok()) {
+    let rs = settings.rotation_segmentation_smoothing;
+    if rs > 0.0 {
         let rot = speeds(&smooth(nominal, rs));
         for (a, b) in v.iter_mut().zip(&rot) {
             a[2] = b[2];
