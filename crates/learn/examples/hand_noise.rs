@@ -1,6 +1,8 @@
 //! Per-sample wrist errors of the observation against the synthetic ground truth (raw
 //! samples, no filtering): `cargo run --release -p pbd-learn --example hand_noise`.
 
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::Vector3;
 use pbd_learn::pipeline::LearnSettings;
 use pbd_learn::synth::{generate, SynthSettings};
