@@ -1,8 +1,10 @@
 //! Insertion-point errors of the skill learned from synthetic demo sets (the embedded seed
-//! 2026 set and a few others): `cargo run --release -p pbd-learn --example orientation_errors`.
+//! 2026 set and a few others), with the hand points' orientations used and ignored:
+//! `cargo run --release -p pbd-learn --example orientation_errors [SEED ...]`.
 
+use pbd_learn::config::{default_urdf, load_model, ConfigSettings};
 use pbd_learn::evaluate::{insertion_errors, PoseError};
-use pbd_learn::pipeline::{align, encode, nominal, observe_demo, segment, smooth, LearnSettings};
+use pbd_learn::pipeline::LearnSettings;
 use pbd_learn::synth::{generate, SynthSettings};
 
 fn show(e: &Option<PoseError>) -> String {
@@ -23,20 +25,6 @@ fn show(e: &Option<PoseError>) -> String {
 }
 
 fn main() {
-    for hands in [false, true] {
-        println!(
-            "hand points {}",
-            if hands { "used" } else { "ignored (before)" }
-        );
-        run(&LearnSettings::default().with_hand_points(hands));
-    }
-}
-
-fn run(s: &LearnSettings) {
-    let mut s = *s;
-    if let Some(v) = std::env::var("RS").ok().and_then(|v| v.parse().ok()) {
-        s.hand_rotation_smoothing = v;
-    }
     let seeds: Vec<u64> = std::env::args()
         .skip(1)
         .filter_map(|a| a.parse().ok())
@@ -46,45 +34,37 @@ fn run(s: &LearnSettings) {
     } else {
         seeds
     };
-    for seed in seeds {
-        let set = generate(seed, &SynthSettings::default());
-        let s = s.for_demos(&set.demos);
-        let obs: Vec<_> = set
-            .demos
-            .iter()
-            .map(|d| observe_demo(d, &s).unwrap())
-            .collect();
-        let al = align(&obs, &s).unwrap();
-        let sm = smooth(&nominal(&al, &s).unwrap(), s.smoothing);
-        let seg = segment(&sm, &s, pbd_dmp::DmpSettings::default().alpha_x);
-        let dmp = encode(&sm, &s).unwrap();
-        let e = insertion_errors(&dmp, &seg, &set.task).unwrap();
-        if std::env::var("SPEEDS").is_ok() {
-            let h = smooth(&sm, s.segmentation_smoothing);
-            let v = pbd_learn::pipeline::speeds(&h);
-            for (k, x) in v.iter().enumerate().step_by(3) {
-                println!(
-                    "    t {:5.2}  pa {:6.3} pr {:6.3} w {:6.3}",
-                    h.times[k], x[0], x[1], x[2]
-                );
-            }
-        }
-        let labels: Vec<&str> = seg.iter().map(|g| g.label.as_str()).collect();
-        if labels != pbd_learn::synth::TASK_LABELS {
-            println!("seed {seed:5}  labels {labels:?}");
-        }
-        if std::env::var("SEGMENTS").is_ok() {
-            for g in &seg {
-                println!("    {:<20} {:6.2} .. {:6.2}", g.label, g.t_start, g.t_end);
-            }
-        }
+    let model = load_model(&default_urdf()).expect("the default robot model loads");
+    for hands in [false, true] {
         println!(
-            "seed {seed:5}  relative insertion: {}",
-            show(&e.relative_insertion)
+            "hand points {}",
+            if hands { "used" } else { "ignored (before)" }
         );
-        println!(
-            "seed {seed:5}  absolute insertion: {}",
-            show(&e.absolute_insertion)
-        );
+        let settings = LearnSettings::default().with_hand_points(hands);
+        for &seed in &seeds {
+            let set = generate(seed, &SynthSettings::default());
+            let l = pbd_learn::learn(
+                &set.demos,
+                &settings,
+                &ConfigSettings::default(),
+                &model,
+                "lwr",
+                &mut |_, _, _| {},
+            )
+            .expect("the synthetic set learns");
+            let labels: Vec<&str> = l.skill.segments.iter().map(|g| g.label.as_str()).collect();
+            if labels != pbd_learn::synth::TASK_LABELS {
+                println!("seed {seed:5}  labels {labels:?}");
+            }
+            let e = insertion_errors(&l.skill.dmp, &l.skill.segments, &set.task).expect("scored");
+            println!(
+                "seed {seed:5}  relative insertion: {}",
+                show(&e.relative_insertion)
+            );
+            println!(
+                "seed {seed:5}  absolute insertion: {}",
+                show(&e.absolute_insertion)
+            );
+        }
     }
 }

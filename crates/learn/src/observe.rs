@@ -3,8 +3,8 @@
 use crate::config::{optimise, ConfigSettings};
 use crate::format::Demo;
 use crate::pipeline::{
-    align, arms_of, encode, nominal, observe_demo, segment, smooth, Aligned, LearnSettings,
-    Nominal, Observed,
+    align, arms_of, encode, nominal, observe_demo, realign, segment, smooth, Aligned,
+    LearnSettings, Nominal, Observed,
 };
 use crate::skill::{
     DemoInfo, InitialConfiguration, PhaseSpread, Provenance, Refinement, Skill, CONVENTIONS,
@@ -61,24 +61,37 @@ pub fn learn(
     progress: &mut dyn FnMut(Stage, usize, usize),
 ) -> Result<Learned, LearnError> {
     settings.validate()?;
-    let settings = &settings.for_demos(demos);
     if demos.len() < 2 {
         return Err(LearnError::TooFewDemos {
             got: demos.len(),
             min: 2,
         });
     }
+    // with hand points, the alignment and the segmentation run on the arm model's observation
+    // (its orientations are smooth; the points' slow noise would split pauses and pull the
+    // time warping), and the nominal takes the points' orientations at the same aligned times
+    let hands = settings.uses_hand_points(demos);
+    let arm_only = settings.with_hand_points(false);
     let mut timings = Vec::new();
     let t = Instant::now();
     let mut observed = Vec::with_capacity(demos.len());
+    let mut observed_arm = Vec::with_capacity(if hands { demos.len() } else { 0 });
     for (i, d) in demos.iter().enumerate() {
         observed.push(observe_demo(d, settings)?);
+        if hands {
+            observed_arm.push(observe_demo(d, &arm_only)?);
+        }
         progress(Stage::Observe, i + 1, demos.len());
     }
     timings.push((Stage::Observe, t.elapsed().as_secs_f64()));
     let t = Instant::now();
     progress(Stage::Align, 0, 1);
-    let aligned = align(&observed, settings)?;
+    let (aligned, aligned_arm) = if hands {
+        let arm = align(&observed_arm, &arm_only)?;
+        (realign(&arm, &observed), Some(arm))
+    } else {
+        (align(&observed, settings)?, None)
+    };
     progress(Stage::Align, 1, 1);
     timings.push((Stage::Align, t.elapsed().as_secs_f64()));
     let t = Instant::now();
@@ -88,7 +101,14 @@ pub fn learn(
     timings.push((Stage::Nominal, t.elapsed().as_secs_f64()));
     let t = Instant::now();
     let ds = pbd_dmp::DmpSettings::default();
-    let segments = segment(&smoothed, settings, ds.alpha_x);
+    let segments = match &aligned_arm {
+        Some(arm) => segment(
+            &smooth(&nominal(arm, settings)?, settings.smoothing),
+            settings,
+            ds.alpha_x,
+        ),
+        None => segment(&smoothed, settings, ds.alpha_x),
+    };
     progress(Stage::Segment, 1, 1);
     timings.push((Stage::Segment, t.elapsed().as_secs_f64()));
     let t = Instant::now();

@@ -66,18 +66,6 @@ pub struct LearnSettings {
     /// estimate (s, standard deviation; 0: none).
     #[serde(default = "default_hand_smoothing")]
     pub hand_smoothing: f64,
-    /// Smoothing of the absolute rotation speed used by the segmentation (s; 0: the same as
-    /// `segmentation_smoothing`). [`crate::learn`] sets it to `hand_rotation_smoothing` when
-    /// the orientations come from hand points (their slow noise would hide the pauses).
-    #[serde(default)]
-    pub rotation_segmentation_smoothing: f64,
-    /// The value of `rotation_segmentation_smoothing` with hand points (s).
-    #[serde(default = "default_hand_rotation_smoothing")]
-    pub hand_rotation_smoothing: f64,
-}
-
-fn default_hand_rotation_smoothing() -> f64 {
-    0.3
 }
 
 fn default_hand_smoothing() -> f64 {
@@ -122,8 +110,6 @@ impl Default for LearnSettings {
             hand_prior_weight: default_hand_prior_weight(),
             hand_hampel_floor: default_hand_hampel_floor(),
             hand_smoothing: default_hand_smoothing(),
-            rotation_segmentation_smoothing: 0.0,
-            hand_rotation_smoothing: default_hand_rotation_smoothing(),
         }
     }
 }
@@ -146,15 +132,10 @@ impl LearnSettings {
         self
     }
 
-    /// The settings for a demo set: with `rotation_segmentation_smoothing` =
-    /// `hand_rotation_smoothing` when hand points are used (any demo has them and
-    /// `use_hand_points`), unchanged otherwise.
-    pub fn for_demos(&self, demos: &[Demo]) -> LearnSettings {
-        let mut s = *self;
-        if s.use_hand_points && demos.iter().any(|d| d.hands.is_some()) {
-            s.rotation_segmentation_smoothing = s.hand_rotation_smoothing;
-        }
-        s
+    /// Whether the orientations of `demos` come from hand points (any demo has them and
+    /// `use_hand_points`).
+    pub fn uses_hand_points(&self, demos: &[Demo]) -> bool {
+        self.use_hand_points && demos.iter().any(|d| d.hands.is_some())
     }
 
     /// The weights of the hand-point orientation estimate.
@@ -187,11 +168,6 @@ impl LearnSettings {
             ("hand_prior_weight", self.hand_prior_weight),
             ("hand_hampel_floor", self.hand_hampel_floor),
             ("hand_smoothing", self.hand_smoothing),
-            (
-                "rotation_segmentation_smoothing",
-                self.rotation_segmentation_smoothing,
-            ),
-            ("hand_rotation_smoothing", self.hand_rotation_smoothing),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(name, v, "must be finite and >= 0");
@@ -717,6 +693,32 @@ fn coop_lerp(a: &CoopPose, b: &CoopPose, u: f64) -> CoopPose {
     }
 }
 
+/// `observed` (the same demos as `aligned` was made from, observed another way, e.g. with the
+/// hand points' orientations) resampled at the aligned time stamps of `aligned`, each sample
+/// on the branch of eq. 5 of the aligned one: the same alignment, other poses.
+pub fn realign(aligned: &Aligned, observed: &[Observed]) -> Aligned {
+    let demos = aligned
+        .demo_times
+        .iter()
+        .zip(observed)
+        .zip(&aligned.demos)
+        .map(|((ts, o), old)| {
+            ts.iter()
+                .zip(old)
+                .map(|(t, c)| {
+                    let pose = resample_coop(&o.times, &o.coop, *t);
+                    let (a1, a2) = arms_from_absolute_relative(&pose);
+                    coop_branch(&a1, &a2, Some(&c.q_a))
+                })
+                .collect()
+        })
+        .collect();
+    Aligned {
+        demos,
+        ..aligned.clone()
+    }
+}
+
 fn resample_coop(times: &[f64], c: &[CoopPose], t: f64) -> CoopPose {
     let n = times.len();
     let k = match times.binary_search_by(|v| v.total_cmp(&t)) {
@@ -895,14 +897,7 @@ pub fn speeds(nominal: &Nominal) -> Vec<[f64; 3]> {
 pub fn segment(nominal: &Nominal, settings: &LearnSettings, alpha_x: f64) -> Vec<Segment> {
     let n = nominal.times.len();
     let heavy = smooth(nominal, settings.segmentation_smoothing);
-    let mut v = speeds(&heavy);
-    let rs = settings.rotation_segmentation_smoothing;
-    if rs > 0.0 {
-        let rot = speeds(&smooth(nominal, rs));
-        for (a, b) in v.iter_mut().zip(&rot) {
-            a[2] = b[2];
-        }
-    }
+    let v = speeds(&heavy);
     // per channel: subtract the noise floor (a low percentile: every channel rests for a
     // good part of the task) and normalise by the peak
     let mut floor = [0.0f64; 3];
