@@ -46,10 +46,12 @@ def ctl(binary: str, prefix: str, *request: str) -> dict:
     return json.loads(out.stdout) if out.returncode == 0 and out.stdout.startswith("{") else {}
 
 
-def play(a, skill_path: pathlib.Path, skill: dict, model, out: pathlib.Path, tag: str, play_time: float):
+def play(a, skill_path: pathlib.Path, skill: dict, model, out: pathlib.Path, tag: str, play_time: float,
+         gains: dict | None = None):
     """Runs pbd-ctrl with the plant for the move to the start pose plus `play_time` seconds of
-    playback; returns the controller summary and the plant's ground truth at the end. Raises
-    `RuntimeError` with pbd-ctrl's output when the playback did not run."""
+    playback (`gains`: a `[gains]` table, e.g. the playback stiffness); returns the controller
+    summary and the plant's ground truth at the end. Raises `RuntimeError` with pbd-ctrl's
+    output when the playback did not run."""
     p1, q1, p2, q2 = start_pose(model)
     posture = skill["initial_configuration"]["q"]
     duration = a.move_time + 0.5 + play_time
@@ -68,6 +70,7 @@ def play(a, skill_path: pathlib.Path, skill: dict, model, out: pathlib.Path, tag
         "[dmp]",
         f'path = "{skill_path}"',  # pbd-ctrl plays the skill file's DMP and gripper events
         "nu = 1.0",
+        *(["[gains]"] + [f"{k} = {v}" for k, v in gains.items()] if gains else []),
         "[payload]",
         "left_mass = 0.15",
         "right_mass = 0.12",

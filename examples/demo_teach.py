@@ -36,6 +36,10 @@ OPERATOR = {"k_ri": 100.0, "k_ci": 4000.0}
 # ~29 deg, enough for the ~20 deg of the LfO skill at the relative insertion; lower k_rot made
 # the direction detection chatter, see the report)
 TEACH: dict = {}
+# autonomous playback of the refined skill: the paper's target stiffness kappa = 1000 N/m (section
+# V); once the tubes are latched the two hands hold one rigid part, and a stiffer relative task
+# (the 4000 N/m default) fights the weld loop of grasp, grasp and latch
+PLAYBACK_GAINS = {"k_pos": 1000.0, "k_rot": 60.0}
 
 
 def refinement_plan(b) -> dict:
@@ -283,8 +287,8 @@ def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: st
     ds = load_demo_skill()
     model = dmp.BimanualDmp.from_json(json.dumps(sk_final["dmp"]))
     t_ins = next(sg["t_end"] for sg in sk_final["segments"] if sg["label"] == "relative insertion")
-    first, fgt = ds.play(a, target, sk_final, model, out, "refined_insertion", t_ins + 0.3)
-    whole, wgt = ds.play(a, target, sk_final, model, out, "refined_full", model.tau + 1.0)
+    first, fgt = ds.play(a, target, sk_final, model, out, "refined_insertion", t_ins + 0.3, PLAYBACK_GAINS)
+    whole, wgt = ds.play(a, target, sk_final, model, out, "refined_full", model.tau + 1.0, PLAYBACK_GAINS)
     i1 = fgt["insertion"]
     report(f"playback: refined skill to the end of its relative insertion: depth ratio {i1['depth_ratio']:.2f}, "
            f"misalignment {i1['misalignment_deg']:.1f} deg, success {i1['success']}, tracking rms "

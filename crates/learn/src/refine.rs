@@ -112,7 +112,9 @@ impl NominalPath {
     /// so the path leaves the stretch without a kink and keeps its corrected direction: the
     /// part of an insertion the operator could not reach yet follows the corrected mouth
     /// instead of heading for the walls. Samples of other stretches are not touched by that.
-    /// Returns how many samples changed.
+    /// The path's start is pinned: the weight ramps up from 0 over its first `extend` samples
+    /// (the skill starts where its initial configuration puts the robot). Returns how many
+    /// samples changed.
     pub fn blend_in(&mut self, recorded: &[(usize, CoopPose)], zeta: f64, extend: usize) -> usize {
         let n = self.poses.len();
         let mut last: Vec<Option<CoopPose>> = vec![None; n];
@@ -122,10 +124,13 @@ impl NominalPath {
             }
         }
         let before = self.poses.clone();
+        // the start pose stays (the robot starts there, in the configuration chosen for it):
+        // the weight ramps up over the first `extend` samples
+        let pin = |k: usize| (k as f64 / extend.max(1) as f64).min(1.0);
         let mut changed = 0;
         for k in 0..n {
             if let Some(pose) = &last[k] {
-                self.poses[k] = blend(&self.poses[k], pose, zeta);
+                self.poses[k] = blend(&self.poses[k], pose, zeta * pin(k));
                 changed += 1;
             }
         }
@@ -157,7 +162,7 @@ impl NominalPath {
                         break;
                     }
                     let j = j as usize;
-                    self.poses[j] = apply_correction(&self.poses[j], &c1, &c2, weight(d));
+                    self.poses[j] = apply_correction(&self.poses[j], &c1, &c2, weight(d) * pin(j));
                     changed += 1;
                 }
             }
@@ -465,7 +470,11 @@ pub fn fill_nearest<T: Copy>(values: &[Option<T>]) -> Vec<Option<T>> {
 }
 
 /// The refined skill: `base` with the re-encoded DMP and the refinement slots filled (nu,
-/// force, stiffness fitted over the whole path; cycles). Where the teaching never went, `nu`
+/// force, stiffness fitted over the whole path; cycles). With `model`, the initial
+/// configuration is optimised again along the refined path (`crate::config::optimise` with
+/// the skill's configuration settings): the path the robot now follows may need another
+/// redundancy resolution than the observed one (a corrected hand orientation can bring a wrist
+/// to its limit or singularity). Where the teaching never went, `nu`
 /// continues the nearest recorded speed (a skill must not stop where nobody pushed), the force
 /// is zero and the environment stiffness zero (no contact was seen there).
 pub fn refined_skill(
@@ -473,6 +482,7 @@ pub fn refined_skill(
     path: &NominalPath,
     profiles: &Profiles,
     cycles: u32,
+    model: Option<&pbd_dualarm::Model>,
 ) -> Result<Skill, LearnError> {
     let settings = *base.dmp.settings();
     let mut skill = base.clone();
@@ -500,6 +510,28 @@ pub fn refined_skill(
     skill.refinement.force = force.or(base.refinement.force.clone());
     skill.refinement.stiffness = stiffness.or(base.refinement.stiffness.clone());
     skill.refinement.cycles = base.refinement.cycles + cycles;
+    if let Some(model) = model {
+        let config = &base.provenance.config_settings;
+        let step = ((1.0 / (path.times[1] - path.times[0])) / config.path_rate)
+            .round()
+            .max(1.0) as usize;
+        let mut arms: Vec<[Pose; 2]> = path
+            .poses
+            .iter()
+            .step_by(step)
+            .map(|c| {
+                let (a, b) = arms_from_absolute_relative(c);
+                [a, b]
+            })
+            .collect();
+        if let Some(last) = path.poses.last() {
+            let (a, b) = arms_from_absolute_relative(last);
+            arms.push([a, b]);
+        }
+        let result = crate::config::optimise(model, &arms, config, |_, _| {})?;
+        skill.initial_configuration =
+            crate::skill::InitialConfiguration::from_result(&result, config);
+    }
     Ok(skill)
 }
 
@@ -622,32 +654,38 @@ mod tests {
 
     #[test]
     fn blend_in_carries_the_correction_past_a_stretch_end() {
-        let poses: Vec<CoopPose> = (0..30).map(|k| pose(0.4 + 0.001 * k as f64, 0.0)).collect();
+        let poses: Vec<CoopPose> = (0..40).map(|k| pose(0.4 + 0.001 * k as f64, 0.0)).collect();
         let mut path = NominalPath {
-            times: (0..30).map(|k| k as f64 * 0.01).collect(),
-            phases: vec![1.0; 30],
+            times: (0..40).map(|k| k as f64 * 0.01).collect(),
+            phases: vec![1.0; 40],
             poses: poses.clone(),
         };
-        // samples 0..=9 pushed 1 cm along z; the stretch starts at the path's start
-        let rec: Vec<(usize, CoopPose)> = (0..10)
+        // samples 10..=19 pushed 1 cm along z
+        let rec: Vec<(usize, CoopPose)> = (10..20)
             .map(|k| {
                 let mut p = poses[k];
                 p.p_a.z += 0.01;
                 (k, p)
             })
             .collect();
-        assert_eq!(path.blend_in(&rec, 0.8, 4), 18);
+        // the stretch, 8 samples past each end
+        assert_eq!(path.blend_in(&rec, 0.8, 4), 26);
         let dz = |k: usize| path.poses[k].p_a.z - poses[k].p_a.z;
-        for k in 0..=13 {
-            // the stretch, then its end correction carried on for 4 samples
+        for k in 6..=23 {
+            // the stretch, and its end corrections carried on for 4 samples both ways
             assert!((dz(k) - 0.008).abs() < 1e-12, "{k}: {}", dz(k));
         }
         // then a raised-cosine fade over 4 samples, then untouched
-        assert!((dz(15) - 0.004).abs() < 1e-12, "{}", dz(15));
-        assert!(dz(14) < 0.008 && dz(14) > dz(15) && dz(16) < dz(15) && dz(17) < 1e-12);
-        assert!(dz(18).abs() < 1e-15 && dz(29).abs() < 1e-15);
+        assert!((dz(25) - 0.004).abs() < 1e-12, "{}", dz(25));
+        assert!(dz(24) < 0.008 && dz(24) > dz(25) && dz(26) < dz(25) && dz(27) < 1e-12);
+        assert!(dz(28).abs() < 1e-15 && dz(39).abs() < 1e-15);
+        assert!((dz(4) - 0.004).abs() < 1e-12, "{}", dz(4));
+        // the path's start is pinned (weight k / 4 on the first 4 samples)
+        let w3 = 0.5 * (1.0 + (0.75 * std::f64::consts::PI).cos()) * 0.75;
+        assert!((dz(3) - 0.008 * w3).abs() < 1e-12, "{}", dz(3));
+        assert!(dz(1).abs() < 1e-15 && dz(0).abs() < 1e-15);
         // x moved with the path: only z changed
-        assert!((path.poses[20].p_a - poses[20].p_a).norm() < 1e-15);
+        assert!((path.poses[15].p_a.x - poses[15].p_a.x).abs() < 1e-15);
     }
 
     #[test]

@@ -214,6 +214,7 @@ impl Teach {
         let (dmp_out, from_worker) = rtrb::RingBuffer::new(8);
         let (report_out, reports) = rtrb::RingBuffer::new(64);
         let worker = Worker {
+            model: model.clone(),
             skill,
             path,
             zeta: cfg.zeta,
@@ -586,6 +587,8 @@ fn without_along_path(actual: &CoopPose, reference: &CoopPose, dir: &[f64; 12]) 
 /// The worker: owns the nominal path and the skill, blends and re-encodes, saves.
 struct Worker {
     skill: Skill,
+    /// The robot, for the initial configuration of the refined path.
+    model: Model,
     path: NominalPath,
     zeta: f64,
     extend: usize,
@@ -637,9 +640,15 @@ impl Worker {
                 }
                 Ok(ToWorker::Retire(b)) => drop(b),
                 Ok(ToWorker::Save(p)) => {
-                    let ok = refined_skill(&self.skill, &self.path, &self.profiles, self.cycles)
-                        .and_then(|s| s.save(&p))
-                        .is_ok();
+                    let ok = refined_skill(
+                        &self.skill,
+                        &self.path,
+                        &self.profiles,
+                        self.cycles,
+                        Some(&self.model),
+                    )
+                    .and_then(|s| s.save(&p))
+                    .is_ok();
                     let _ = reports.push(WorkerReport::Saved {
                         ok,
                         cycles: self.cycles,
