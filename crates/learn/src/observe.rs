@@ -119,8 +119,10 @@ pub fn learn(
     let step = ((settings.rate / config.path_rate).round() as usize).max(1);
     let arms = arms_of(&smoothed.coop);
     let mut path: Vec<_> = arms.iter().step_by(step).map(|a| [a[0], a[1]]).collect();
-    if let Some(last) = arms.last() {
+    let mut path_times: Vec<f64> = smoothed.times.iter().step_by(step).copied().collect();
+    if let (Some(last), Some(t)) = (arms.last(), smoothed.times.last()) {
         path.push(*last);
+        path_times.push(*t);
     }
     let result = optimise(model, &path, config, |d, n| {
         progress(Stage::Configuration, d, n)
@@ -150,7 +152,14 @@ pub fn learn(
         gripper: crate::skill::GripperEvent::from_segments(&segments),
         segments,
         spread,
-        initial_configuration: InitialConfiguration::from_result(&result, config),
+        initial_configuration: InitialConfiguration::from_result(
+            &result,
+            config,
+            path_times
+                .iter()
+                .map(|t| (-alpha_x * t / tau).exp())
+                .collect(),
+        ),
         refinement: Refinement::default(),
         provenance: Provenance {
             tool: "pbd-learn".into(),

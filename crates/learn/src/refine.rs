@@ -515,22 +515,23 @@ pub fn refined_skill(
         let step = ((1.0 / (path.times[1] - path.times[0])) / config.path_rate)
             .round()
             .max(1.0) as usize;
-        let mut arms: Vec<[Pose; 2]> = path
-            .poses
+        let mut picked: Vec<usize> = (0..path.poses.len()).step_by(step).collect();
+        if picked.last() != Some(&(path.poses.len() - 1)) {
+            picked.push(path.poses.len() - 1);
+        }
+        let arms: Vec<[Pose; 2]> = picked
             .iter()
-            .step_by(step)
-            .map(|c| {
-                let (a, b) = arms_from_absolute_relative(c);
+            .map(|&k| {
+                let (a, b) = arms_from_absolute_relative(&path.poses[k]);
                 [a, b]
             })
             .collect();
-        if let Some(last) = path.poses.last() {
-            let (a, b) = arms_from_absolute_relative(last);
-            arms.push([a, b]);
-        }
         let result = crate::config::optimise(model, &arms, config, |_, _| {})?;
-        skill.initial_configuration =
-            crate::skill::InitialConfiguration::from_result(&result, config);
+        skill.initial_configuration = crate::skill::InitialConfiguration::from_result(
+            &result,
+            config,
+            picked.iter().map(|&k| path.phases[k]).collect(),
+        );
     }
     Ok(skill)
 }

@@ -47,10 +47,30 @@ pub struct InitialConfiguration {
     pub naive: PathReport,
     pub candidates: usize,
     pub feasible: usize,
+    /// The joint path the configuration search tracked along the task from `q` (rows in
+    /// `joint_names` order) at the phases `posture_phases` (decreasing from 1): a playback
+    /// can steer its redundancy (null space, eq. 30) along it, away from the joint limits and
+    /// wrist singularities the search avoided. Empty in skills written before it existed.
+    #[serde(default)]
+    pub posture: Vec<Vec<f64>>,
+    #[serde(default)]
+    pub posture_phases: Vec<f64>,
 }
 
 impl InitialConfiguration {
-    pub fn from_result(r: &ConfigResult, s: &ConfigSettings) -> Self {
+    /// From a search result; `phases` are the phases of the path samples the search tracked
+    /// (one per row of its trajectory).
+    pub fn from_result(r: &ConfigResult, s: &ConfigSettings, phases: Vec<f64>) -> Self {
+        let posture = if phases.len() == r.chosen.trajectory.len() {
+            r.chosen.trajectory.clone()
+        } else {
+            Vec::new()
+        };
+        let posture_phases = if posture.is_empty() {
+            Vec::new()
+        } else {
+            phases
+        };
         InitialConfiguration {
             joint_names: r.joint_names.clone(),
             q: r.chosen.q0.clone(),
@@ -63,6 +83,8 @@ impl InitialConfiguration {
             naive: r.naive.clone(),
             candidates: r.candidates,
             feasible: r.feasible,
+            posture,
+            posture_phases,
         }
     }
 }

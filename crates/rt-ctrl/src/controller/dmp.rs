@@ -1,6 +1,8 @@
 //! Mode `dmp`: the bi-manual impedance law tracking a `pbd_dmp::BimanualDmp` (absolute and
 //! relative pose on one phase) stepped every tick at speed scale `nu` (negative: backwards,
-//! footnote 2's reverse DMP), with a skill's gripper events given when the phase passes them.
+//! footnote 2's reverse DMP), with a skill's gripper events given when the phase passes them
+//! and its null space steered along the skill's posture path (the joint path the
+//! configuration search tracked, `initial_configuration.posture`).
 
 use nalgebra::Vector3;
 use pbd_dmp::{BimanualDmp, BimanualSystem, DmpState};
@@ -9,7 +11,9 @@ use pbd_dualarm::{CoopPose, Reference, Vector12};
 use super::robot::Robot;
 use super::{Events, Player};
 use crate::logger::ReferenceSample;
-use crate::wire::PlantState;
+use crate::wire::{PlantState, N_JOINTS};
+
+use super::WIRE_JOINTS;
 
 /// A gripper command of a skill, given when the DMP phase reaches `phase` (eq. 10).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -21,9 +25,76 @@ pub struct GripperStep {
     pub command: u64,
 }
 
-/// The reference of a `[dmp] path`: a skill file (`pbd-learn`, format `pbd-skill`: its `dmp`
-/// and its gripper events) or a bare `BimanualDmp` JSON (`pbd-dmp`, no gripper events).
-pub fn reference_dmp(text: &str) -> Result<(BimanualDmp, Vec<GripperStep>), String> {
+/// A joint path along the phase (wire order) the null space follows (eq. 30's `qdot_0`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PosturePath {
+    /// Decreasing phases.
+    pub phases: Vec<f64>,
+    pub q: Vec<[f64; N_JOINTS]>,
+}
+
+impl PosturePath {
+    /// The posture at phase `x` (linear between the samples, held beyond them) into `out`.
+    fn at(&self, x: f64, out: &mut [f64; N_JOINTS]) {
+        let n = self.phases.len();
+        if n == 0 {
+            return;
+        }
+        // phases decrease: the first sample at or below x
+        let k = self.phases.partition_point(|p| *p > x);
+        if k == 0 || k == n {
+            *out = self.q[k.min(n - 1)];
+            return;
+        }
+        let (x0, x1) = (self.phases[k - 1], self.phases[k]);
+        let u = if x0 > x1 { (x0 - x) / (x0 - x1) } else { 0.0 };
+        for i in 0..N_JOINTS {
+            out[i] = self.q[k - 1][i] + (self.q[k][i] - self.q[k - 1][i]) * u;
+        }
+    }
+}
+
+/// A skill's posture path in wire order (empty when the skill has none).
+fn posture_path(ic: &pbd_learn::skill::InitialConfiguration) -> Result<PosturePath, String> {
+    if ic.posture.is_empty() {
+        return Ok(PosturePath::default());
+    }
+    let index: Vec<usize> = WIRE_JOINTS
+        .iter()
+        .map(|w| {
+            ic.joint_names.iter().position(|n| n == w).ok_or_else(|| {
+                format!(
+                    "initial_configuration: no joint {w:?} (joint names {:?})",
+                    ic.joint_names
+                )
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    if ic.posture_phases.len() != ic.posture.len()
+        || ic
+            .posture
+            .iter()
+            .any(|r| r.len() != ic.joint_names.len() || r.iter().any(|v| !v.is_finite()))
+        || ic.posture_phases.windows(2).any(|w| !(w[1] <= w[0]))
+    {
+        return Err(
+            "initial_configuration: posture path malformed (lengths, NaN or phases not decreasing)"
+                .into(),
+        );
+    }
+    Ok(PosturePath {
+        phases: ic.posture_phases.clone(),
+        q: ic
+            .posture
+            .iter()
+            .map(|r| std::array::from_fn(|i| r[index[i]]))
+            .collect(),
+    })
+}
+
+/// The reference of a `[dmp] path`: a skill file (`pbd-learn`, format `pbd-skill`: its `dmp`,
+/// its gripper events and its posture path) or a bare `BimanualDmp` JSON (`pbd-dmp`, neither).
+pub fn reference_dmp(text: &str) -> Result<(BimanualDmp, Vec<GripperStep>, PosturePath), String> {
     let format = serde_json::from_str::<serde_json::Value>(text)
         .map_err(|e| e.to_string())?
         .get("format")
@@ -32,6 +103,7 @@ pub fn reference_dmp(text: &str) -> Result<(BimanualDmp, Vec<GripperStep>), Stri
         return Ok((
             BimanualDmp::from_json(text).map_err(|e| e.to_string())?,
             Vec::new(),
+            PosturePath::default(),
         ));
     }
     let skill = pbd_learn::Skill::from_json(text).map_err(|e| e.to_string())?;
@@ -62,7 +134,8 @@ pub fn reference_dmp(text: &str) -> Result<(BimanualDmp, Vec<GripperStep>), Stri
         .collect::<Result<Vec<_>, String>>()?;
     // the phase decreases along the movement: events in the order they are reached
     steps.sort_by(|a, b| b.phase.total_cmp(&a.phase));
-    Ok((skill.dmp, steps))
+    let posture = posture_path(&skill.initial_configuration)?;
+    Ok((skill.dmp, steps, posture))
 }
 
 /// The reference of a DMP state: pose, velocity `|nu| / tau` times the scaled velocities
@@ -111,10 +184,11 @@ pub struct Dmp {
     v_prev: Vector12,
     first: bool,
     target: Reference,
+    posture: PosturePath,
 }
 
 impl Dmp {
-    pub fn new(dmp: BimanualDmp, gripper: Vec<GripperStep>, nu: f64) -> Self {
+    pub fn new(dmp: BimanualDmp, gripper: Vec<GripperStep>, posture: PosturePath, nu: f64) -> Self {
         let state = dmp.start_state();
         Dmp {
             dmp,
@@ -125,6 +199,7 @@ impl Dmp {
             v_prev: Vector12::zeros(),
             first: true,
             target: Reference::at_rest(Default::default()),
+            posture,
         }
     }
 }
@@ -156,6 +231,8 @@ impl Player for Dmp {
                 self.gripper_done += 1;
             }
             self.target = dmp_state_reference(&self.state, &self.v_prev, robot.dt, self.first);
+            // the redundancy follows the joint path the configuration search tracked
+            self.posture.at(self.state.phase(), &mut robot.null_q);
             self.v_prev = self.target.velocity;
             self.first = false;
         }

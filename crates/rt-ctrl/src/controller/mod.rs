@@ -51,7 +51,7 @@ mod script;
 mod simple;
 mod teach;
 
-pub use dmp::{dmp_state_reference, reference_dmp, GripperStep};
+pub use dmp::{dmp_state_reference, reference_dmp, GripperStep, PosturePath};
 pub use robot::Robot;
 pub use script::ScriptBuffers;
 
@@ -293,8 +293,8 @@ impl Controller {
                 detail,
             };
             let text = std::fs::read_to_string(&cfg.dmp.path).map_err(|e| err(e.to_string()))?;
-            let (d, steps) = reference_dmp(&text).map_err(err)?;
-            Some(dmp::Dmp::new(d, steps, cfg.dmp.nu))
+            let (d, steps, posture) = reference_dmp(&text).map_err(err)?;
+            Some(dmp::Dmp::new(d, steps, posture, cfg.dmp.nu))
         };
         let teach = if cfg.teach.skill.is_empty() {
             None
