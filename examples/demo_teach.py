@@ -64,7 +64,9 @@ def refinement_plan(b) -> dict:
 def speed_plan(b) -> dict:
     """One sweep from the start to the end of the absolute insertion: fast in free space, slow
     at both insertions (no turn: nothing is blended, nu(x) is recorded). Without ``correct``
-    the operator does not back off on a jam (a back-off would be a turn, i.e. a blend)."""
+    the operator does not back off on a jam (a back-off would be a turn, i.e. a blend). ``b``:
+    the ends of the refined skill's segments (its nominal time: the operator pushes along the
+    path it has just taught, see ``skill_path``)."""
     return {"steps": [
         {"action": "pause", "duration": 3.7},
         {"action": "advance", "to": b[3], "correct": False, "timeout": 25.0,
@@ -72,6 +74,23 @@ def speed_plan(b) -> dict:
                            [b[2] - 0.3, 1.5], [b[2], 0.5], [b[3], 0.5]]},
         {"action": "pause", "duration": 0.3},
     ], "config": OPERATOR}
+
+
+def skill_path(skill: pathlib.Path, out: pathlib.Path, name: str) -> dict:
+    """The TCP poses along a skill's DMP over its nominal time, as an operator truth path: for
+    the speed pass the teacher pushes along the path they have just taught (a person knows
+    it), not along the task's ground truth the refinement converged towards."""
+    sk = json.loads(skill.read_text())
+    model = dmp.BimanualDmp.from_json(json.dumps(sk["dmp"]))
+    dt = 0.01
+    _, pa, qa, pr, qr = model.rollout(dt, np.ones(int(round(model.tau / dt))))
+    arms = [dualarm.arms_from_absolute_relative(pa[k], qa[k], pr[k], qr[k]) for k in range(len(pa))]
+    ends = [sg["t_end"] for sg in sk["segments"]][:4]
+    path = {"t": [k * dt for k in range(len(pa))], "p1": [a[0].tolist() for a in arms],
+            "q1": [a[1].tolist() for a in arms], "p2": [a[2].tolist() for a in arms],
+            "q2": [a[3].tolist() for a in arms], "boundaries": ends}
+    (out / name).write_text(json.dumps(path))
+    return path
 
 
 def write_truth(out: pathlib.Path) -> dict:
@@ -82,7 +101,8 @@ def write_truth(out: pathlib.Path) -> dict:
     return truth
 
 
-def teach_session(a, out: pathlib.Path, tag: str, skill: pathlib.Path, plan: dict, duration: float):
+def teach_session(a, out: pathlib.Path, tag: str, skill: pathlib.Path, plan: dict, duration: float,
+                  truth: str = "truth_path.json"):
     plan_path, plant_json = out / f"{tag}_plan.json", out / f"{tag}_plant.json"
     plan_path.write_text(json.dumps(plan))
     plant_json.unlink(missing_ok=True)
@@ -90,7 +110,7 @@ def teach_session(a, out: pathlib.Path, tag: str, skill: pathlib.Path, plan: dic
     lines = [
         'mode = "teach"', "[plant]", f"duration = {duration}",
         f'args = ["--json", "{plant_json}", "--teach-plan", "{plan_path}", "--truth-path", '
-        f'"{out / "truth_path.json"}", "--stop-when-done"]',
+        f'"{out / truth}", "--stop-when-done"]',
         f'prefix = "{a.prefix}-{tag}"', "[log]", f'path = "{out / f"{tag}.mcap"}"',
         "[payload]", "left_mass = 0.15", "left_com = [0.04, 0.0, 0.0]", "right_mass = 0.12",
         "right_com = [0.04, 0.0, 0.0]", "[teach]", f'skill = "{skill}"', f'save_path = "{saved}"',
@@ -260,14 +280,17 @@ def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: st
     final = refined
     speed_mcap = None
     if speed_pass:
-        s2, p2, final = teach_session(a, out, "speed", refined, speed_plan(b), 60.0)
+        taught = skill_path(refined, out, "taught_path.json")
+        s2, p2, final = teach_session(a, out, "speed", refined, speed_plan(taught["boundaries"]), 60.0,
+                                      truth="taught_path.json")
         speed_mcap = out / "speed.mcap"
         o2 = p2["operator"]
         r = o2["log"][1] if len(o2["log"]) > 1 else o2["log"][-1]
         res["teach_time_s"] += p2["sim_time"]
         res["reencode_ms"] += reencode_ms(speed_mcap)
         report(f"teach: speed pass on the refined skill: {p2['sim_time']:.1f} s simulated, progress "
-               f"{r['s_start']:.2f} -> {r['s_end']:.2f} (target {b[3]:.1f}), timed out {r['timed_out']}, cycles "
+               f"{r['s_start']:.2f} -> {r['s_end']:.2f} (target {taught['boundaries'][3]:.1f}), timed out "
+               f"{r['timed_out']}, cycles "
                f"{s2['teach']['cycles']} (turns blend; 0: only nu(x) recorded)")
     sk_final = json.loads(final.read_text())
     target = out / "refined_skill.json"

@@ -75,7 +75,8 @@ fn posture_path(ic: &pbd_learn::skill::InitialConfiguration) -> Result<PosturePa
             .posture
             .iter()
             .any(|r| r.len() != ic.joint_names.len() || r.iter().any(|v| !v.is_finite()))
-        || ic.posture_phases.windows(2).any(|w| !(w[1] <= w[0]))
+        || ic.posture_phases.iter().any(|x| !x.is_finite())
+        || ic.posture_phases.windows(2).any(|w| w[1] > w[0])
     {
         return Err(
             "initial_configuration: posture path malformed (lengths, NaN or phases not decreasing)"
