@@ -139,22 +139,47 @@ def rot_deg(qa, qb) -> float:
     return math.degrees(2.0 * math.acos(min(1.0, d)))
 
 
+def _qmul(a, b):
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+
+
+def _rot(q, v):
+    qv = _qmul(_qmul(q, np.array([0.0, *v])), q * np.array([1, -1, -1, -1]))
+    return qv[1:]
+
+
 def insertion_errors(skill_path: pathlib.Path, truth: dict) -> dict:
-    """Per-arm TCP pose error of the skill's DMP at the ends of its two insertion segments
-    against the truth path at s = 4.0 and 8.4: {name: (left mm, left deg, right mm, right deg)}."""
+    """Path error of the skill's DMP at the task's two insertion points (the truth path at
+    s = 4.0 and 8.4), in the coordinates each insertion is about, at the point of the skill's
+    path nearest to it (refinement moves the path in time too): relative insertion, B's TCP in
+    A's TCP frame (position mm, orientation deg); absolute insertion, A's TCP (the left hand's,
+    it places the joined tube) in the world. {name: (mm, deg)}."""
     sk = json.loads(skill_path.read_text())
     model = dmp.BimanualDmp.from_json(json.dumps(sk["dmp"]))
-    n = int(round(model.tau / 0.001))
-    _, pa, qa, pr, qr = model.rollout(0.001, np.ones(n))
-    ends = {sg["label"]: sg["t_end"] for sg in sk["segments"]}
+    n = int(round(model.tau / 0.002))
+    _, pa, qa, pr, qr = model.rollout(0.002, np.ones(n))
+    arms = [dualarm.arms_from_absolute_relative(pa[k], qa[k], pr[k], qr[k]) for k in range(len(pa))]
+    conj = np.array([1.0, -1.0, -1.0, -1.0])
+
+    def relative(p1, q1, p2, q2):
+        return _rot(np.asarray(q1) * conj, np.asarray(p2) - np.asarray(p1)), _qmul(np.asarray(q1) * conj, q2)
+
     t = np.asarray(truth["t"])
     res = {}
-    for name, seg, s in (("relative", "relative insertion", S_REL), ("absolute", "absolute insertion", S_ABS)):
-        k = min(int(round(ends[seg] / 0.001)), n)
-        p1, q1, p2, q2 = dualarm.arms_from_absolute_relative(pa[k], qa[k], pr[k], qr[k])
+    for name, s in (("relative", S_REL), ("absolute", S_ABS)):
         j = int(np.argmin(np.abs(t - s)))
         P1, Q1, P2, Q2 = (np.asarray(truth[f][j]) for f in ("p1", "q1", "p2", "q2"))
-        res[name] = (np.linalg.norm(p1 - P1) * 1e3, rot_deg(q1, Q1), np.linalg.norm(p2 - P2) * 1e3, rot_deg(q2, Q2))
+        if name == "relative":
+            tp, tq = relative(P1, Q1, P2, Q2)
+            rel = [relative(*a) for a in arms]
+            k = int(np.argmin([np.linalg.norm(r[0] - tp) for r in rel]))
+            res[name] = (np.linalg.norm(rel[k][0] - tp) * 1e3, rot_deg(rel[k][1], tq))
+        else:
+            k = int(np.argmin([np.linalg.norm(a[0] - P1) for a in arms]))
+            res[name] = (np.linalg.norm(arms[k][0] - P1) * 1e3, rot_deg(arms[k][1], Q1))
     return res
 
 
@@ -300,13 +325,14 @@ def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: st
     report(f"teach: refined skill {target} (refinement cycles {sk_final['refinement'].get('cycles')}, "
            f"nu profile {'recorded' if sk_final['refinement'].get('nu') else 'none'})")
     e0, e1 = insertion_errors(lfo, truth), insertion_errors(target, truth)
-    report("teach: path error against ground truth at the insertion points (per-arm TCP: left mm / deg, right mm / deg)")
+    report("teach: path error against ground truth at the insertion points (relative: B in A's TCP frame; "
+           "absolute: A's TCP in the world)")
     for name, s in (("relative", S_REL), ("absolute", S_ABS)):
         a0, a1 = e0[name], e1[name]
-        report(f"  {name} insertion (s = {s}): LfO {a0[0]:5.1f} mm {a0[1]:5.1f} deg / {a0[2]:5.1f} mm {a0[3]:5.1f} deg;"
-               f"  refined {a1[0]:5.1f} mm {a1[1]:5.1f} deg / {a1[2]:5.1f} mm {a1[3]:5.1f} deg")
+        report(f"  {name} insertion (s = {s}): LfO {a0[0]:5.1f} mm {a0[1]:5.1f} deg;  refined {a1[0]:5.1f} mm "
+               f"{a1[1]:5.1f} deg")
     res["insertion_errors"] = {"lfo": e0, "refined": e1}
-    res["insertion_path_error_mm"] = float(np.mean([e1[n][i] for n in e1 for i in (0, 2)]))
+    res["insertion_path_error_mm"] = float(np.mean([e1[n][0] for n in e1]))
     ds = load_demo_skill()
     model = dmp.BimanualDmp.from_json(json.dumps(sk_final["dmp"]))
     t_ins = next(sg["t_end"] for sg in sk_final["segments"] if sg["label"] == "relative insertion")
