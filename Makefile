@@ -27,12 +27,14 @@ develop: venv
 	maturin develop --quiet $(CARGO_PROFILE) -m crates/py/Cargo.toml
 
 # The main job on the embedded default scenario: the SS-DMP playback, learning from the
-# embedded demonstrations, and the bi-manual assembly in simulation through pbd-ctrl.
+# embedded demonstrations and playing that skill, kinesthetic refinement of it by the simulated
+# teacher and the refined skill assembling autonomously, and the scripted assembly.
 demo: develop
 	cargo build --quiet $(CARGO_PROFILE) -p pbd-rt-ctrl -p pbd-learn
 	$(PY) examples/demo.py
 	target/release/pbd-learn demo --demos data/demos -o out/skill.json
 	$(PY) examples/demo_skill.py
+	$(PY) examples/demo_teach.py
 	$(PY) examples/demo_assembly.py
 
 lint: venv

@@ -98,7 +98,7 @@ def calibration_skill(base_skill: pathlib.Path, out: pathlib.Path, tcps) -> path
     return path
 
 
-def fixture_run(a, out: pathlib.Path, base_skill: pathlib.Path, k: float) -> dict:
+def fixture_run(a, out: pathlib.Path, base_skill: pathlib.Path, k: float, paced: bool = False) -> dict:
     tcps = start_tcps()
     skill = calibration_skill(base_skill, out, tcps)
     # the operator's picture of the task: the same press, 3 cm on into the plate
@@ -118,8 +118,12 @@ def fixture_run(a, out: pathlib.Path, base_skill: pathlib.Path, k: float) -> dic
         f'"--stop-when-done", "--fixture-stiffness", "{k}", "--fixture-trace"]',
         f'prefix = "{a.prefix}-fixture-{int(k)}"', "[log]", f'path = "{mcap}"', *PAYLOAD,
         "[teach]", f'skill = "{skill}"', "decimation = 2", "window = 100", "alpha_s = 0.98"]) + "\n")
-    p = subprocess.run([a.binary, "run", "--config", str(scenario)], cwd=ROOT, capture_output=True, text=True,
-                       timeout=600)
+    p = subprocess.run([a.binary, "run", "--config", str(scenario), *(["--paced"] if paced else [])], cwd=ROOT,
+                       capture_output=True, text=True, timeout=600)
+    summary = next((json.loads(x)["pbd_ctrl"] for x in p.stdout.splitlines() if x.startswith('{"pbd_ctrl"')), {})
+    if paced:
+        return {"k": k, "overruns": summary.get("overruns"), "ticks": summary.get("ticks"),
+                "handovers": (summary.get("teach") or {}).get("handovers")}
     if not plant_json.exists():
         raise RuntimeError(p.stdout[-2000:] + p.stderr[-2000:])
     ref = log.read_mcap(str(mcap))["/pbd/reference"]
@@ -175,6 +179,10 @@ def main(argv=None) -> int:
                                                           for k, v in f.items()}))
     stiffness_error = max(f["error"] for f in fixture)
     settle_ms = max(f["settle_ms"] for f in fixture)
+    # the same press at 2 kHz wall clock: overruns of the loop while teaching (the operator
+    # pushes, the worker re-encodes at every turn)
+    paced = fixture_run(a, out, base, scene.FIXTURE_STIFFNESS_SOFT, paced=True)
+    print(f"paced teach session: {json.dumps(paced)}")
 
     results = []
     if not a.fixture_only:
@@ -185,7 +193,12 @@ def main(argv=None) -> int:
             demos = learn.generate(seed, 5)
             lfo = d / "skill.json"
             learn.learn(demos.demos).save(str(lfo))
-            r = teach.run_refinement(a.binary, lfo, d, f"{a.prefix}-{seed}", seed=seed)
+            try:
+                r = teach.run_refinement(a.binary, lfo, d, f"{a.prefix}-{seed}", report=lambda _: None)
+                r = {k: v for k, v in r.items() if k not in ("insertion_errors", "figures")}
+            except (RuntimeError, subprocess.TimeoutExpired) as e:  # a session that died: a failure
+                r = {"success": False, "error": str(e)[-300:]}
+            r["seed"] = seed
             results.append(r)
             print(f"seed {seed}: " + json.dumps(r))
     n = len(results)
@@ -199,7 +212,7 @@ def main(argv=None) -> int:
           f"success_after_refinement={ok}/{n} "
           f"insertion_path_error_mm={np.mean(errs) if errs else float('nan'):.2f} "
           f"reencode_ms_p99={np.percentile(reencode, 99) if reencode else float('nan'):.2f} "
-          f"teach_overruns={mx('overruns'):.0f} stiffness_error={stiffness_error:.3f} "
+          f"teach_overruns={paced['overruns']} stiffness_error={stiffness_error:.3f} "
           f"stiffness_settle_ms={settle_ms:.0f}")
     return 0
 
