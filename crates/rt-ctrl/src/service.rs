@@ -122,6 +122,8 @@ struct Snapshot {
     script_time: f64,
     script_done: bool,
     teach: Option<crate::teach::TeachStatus>,
+    /// Which modes have what they need (`Controller::can_enter`), by mode code.
+    available: [bool; 8],
 }
 
 /// The loop's side of the service (implements [`Commands`]).
@@ -239,6 +241,9 @@ impl Commands for ServiceCommands {
             script_time: t,
             script_done: done,
             teach: ctrl.teach_status(),
+            available: core::array::from_fn(|c| {
+                mode_from_code(c as u64).is_some_and(|m| ctrl.can_enter(m))
+            }),
         });
         stop
     }
@@ -346,6 +351,23 @@ fn serve(
         let msg = match r.kind {
             kind::STATUS => None,
             kind::SET_MODE => match mode_from_code(r.mode) {
+                // refused only once the loop has said what it has (its first status)
+                Some(m)
+                    if last.status.ticks > 0
+                        && !last
+                            .available
+                            .get(r.mode as usize)
+                            .copied()
+                            .unwrap_or(false) =>
+                {
+                    eprintln!(
+                        "pbd-ctrl control service: mode {}: nothing to run (no [[script]], [dmp] path or [teach] skill)",
+                        m.name()
+                    );
+                    resp.ok = 0;
+                    resp.error = 6;
+                    None
+                }
                 Some(m) => Some(ToLoop::SetMode(m)),
                 None => {
                     resp.ok = 0;
