@@ -1011,8 +1011,16 @@ pub fn segment(nominal: &Nominal, settings: &LearnSettings, alpha_x: f64) -> Vec
 /// time-reversed (footnote 2), on one phase.
 pub fn encode(nominal: &Nominal, settings: &LearnSettings) -> Result<BimanualDmp, LearnError> {
     let ds = DmpSettings::default().with_basis(settings.n_basis);
-    let samples: Vec<_> = nominal
-        .coop
+    encode_path(ds, &nominal.times, &nominal.coop)
+}
+
+/// Eq. 6-16 for a cooperative path at `times`: forward and reverse SS-DMPs with `settings`.
+pub fn encode_path(
+    settings: DmpSettings,
+    times: &[f64],
+    coop: &[CoopPose],
+) -> Result<BimanualDmp, LearnError> {
+    let samples: Vec<_> = coop
         .iter()
         .map(|c| {
             (
@@ -1021,7 +1029,7 @@ pub fn encode(nominal: &Nominal, settings: &LearnSettings) -> Result<BimanualDmp
             )
         })
         .collect();
-    Ok(BimanualDmp::fit(ds, &nominal.times, &samples)?)
+    Ok(BimanualDmp::fit(settings, times, &samples)?)
 }
 
 /// The DMP's state as a cooperative pose.

@@ -92,17 +92,7 @@ impl NominalPath {
 
     /// Re-encodes the path into forward and reverse SS-DMPs with `settings` (eq. 6-16).
     pub fn encode(&self, settings: &DmpSettings) -> Result<BimanualDmp, LearnError> {
-        let samples: Vec<_> = self
-            .poses
-            .iter()
-            .map(|c| {
-                (
-                    (c.p_a.iter().copied().collect::<Vec<f64>>(), c.q_a),
-                    (c.p_r.iter().copied().collect::<Vec<f64>>(), c.q_r),
-                )
-            })
-            .collect();
-        Ok(BimanualDmp::fit(*settings, &self.times, &samples)?)
+        crate::pipeline::encode_path(*settings, &self.times, &self.poses)
     }
 
     /// Blends the recorded poses (index, pose) into the path (eq. 19-20) with weight `zeta`;

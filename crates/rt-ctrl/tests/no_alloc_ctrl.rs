@@ -6,8 +6,6 @@
 //! in `tests/no_alloc.rs` too.
 
 use core::time::Duration;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 
 use pbd_rt_ctrl::config::{Config, Mode};
 use pbd_rt_ctrl::controller::{Controller, Events};
@@ -17,50 +15,11 @@ use pbd_rt_ctrl::plant::Plant;
 use pbd_rt_ctrl::stats::Histogram;
 use pbd_rt_ctrl::wire::{PlantCommand, PlantState};
 
-struct Counting;
-
-thread_local! {
-    static COUNT: Cell<bool> = const { Cell::new(false) };
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn note() {
-    // try_with: the thread-locals may be gone during thread teardown
-    let _ = COUNT.try_with(|c| {
-        if c.get() {
-            let _ = ALLOCS.try_with(|a| a.set(a.get() + 1));
-        }
-    });
-}
-
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+mod common;
+use common::{counted, Counting};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
-
-fn counted<R>(f: impl FnOnce() -> R) -> (R, usize) {
-    ALLOCS.with(|a| a.set(0));
-    COUNT.with(|c| c.set(true));
-    let r = f();
-    COUNT.with(|c| c.set(false));
-    (r, ALLOCS.with(|a| a.get()))
-}
 
 const SCRIPT: &str = r#"
 mode = "script"

@@ -5,9 +5,6 @@
 //! at the end carries the refinement slots. The loop thread allocates nothing on any of these
 //! ticks (counting allocator; the worker thread allocates freely).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use nalgebra::{DVector, Vector3};
 use pbd_dualarm::{
     arms_from_absolute_relative, bias_forces, cooperative_jacobians, crba, Data, Model, Vector12,
@@ -18,38 +15,8 @@ use pbd_rt_ctrl::controller::{Controller, Events, DEFAULT_URDF, WIRE_JOINTS};
 use pbd_rt_ctrl::logger::{EventKind, ReferenceSample};
 use pbd_rt_ctrl::wire::{PlantCommand, PlantState, LAYOUT_VERSION, N_JOINTS};
 
-struct Counting;
-
-thread_local! {
-    static COUNT: Cell<bool> = const { Cell::new(false) };
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn note() {
-    let _ = COUNT.try_with(|c| {
-        if c.get() {
-            let _ = ALLOCS.try_with(|a| a.set(a.get() + 1));
-        }
-    });
-}
-
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+mod common;
+use common::{counted, Counting};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -115,14 +82,6 @@ impl MiniPlant {
             self.q[j] += DT * self.qd[j];
         }
     }
-}
-
-fn counted<R>(f: impl FnOnce() -> R) -> (R, usize) {
-    ALLOCS.with(|a| a.set(0));
-    COUNT.with(|c| c.set(true));
-    let r = f();
-    COUNT.with(|c| c.set(false));
-    (r, ALLOCS.with(|a| a.get()))
 }
 
 #[test]
