@@ -126,6 +126,8 @@ pub struct ReferenceSample {
     pub tracking_error: f64,
     /// Teach mode: refinement cycles so far (eq. 19-20).
     pub cycle: u64,
+    /// Teach mode: direction along the path, +1 forward, -1 backward, 0 before the first push.
+    pub direction: f64,
     /// Teach mode: the operator's push inferred from the impedance deviation (eq. 17),
     /// `[F_a, M_a, F_r, M_r]`.
     pub f_inferred: [f64; 12],
@@ -278,6 +280,7 @@ pub fn reference_layout() -> StructLayout {
             field!(ReferenceSample, w_a, "f64", 6),
             field!(ReferenceSample, tracking_error, "f64", 1),
             field!(ReferenceSample, cycle, "u64", 1),
+            field!(ReferenceSample, direction, "f64", 1),
             field!(ReferenceSample, f_inferred, "f64", 12),
             field!(ReferenceSample, f_measured, "f64", 12),
             field!(ReferenceSample, sigma, "f64", 6),

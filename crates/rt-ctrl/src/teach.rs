@@ -339,11 +339,6 @@ impl Teach {
         });
     }
 
-    /// Still moving to the start of the path.
-    pub fn approaching(&self) -> bool {
-        self.approach.is_some()
-    }
-
     /// Steps the DMP at the speed computed last tick and returns the reference (pose,
     /// velocity, acceleration by difference).
     pub fn reference(&mut self, dt: f64) -> pbd_dualarm::Reference {

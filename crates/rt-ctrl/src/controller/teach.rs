@@ -55,6 +55,7 @@ impl Player for TeachPlayer {
         reference.phase = status.phase;
         reference.nu = status.nu;
         reference.cycle = u64::from(status.cycle);
+        reference.direction = f64::from(status.direction);
         if !robot.impedance(st, &target, Some(&self.gains), reference) {
             return false;
         }
