@@ -29,6 +29,9 @@ import numpy as np
 from pbd import dmp, dualarm
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
+# the null space follows the skill's joint path (initial_configuration.posture) more tightly
+# than the controller's default pull: the learned path passes close to a wrist limit
+PLAYBACK_GAINS = {"k_posture": 6.0}
 
 
 def fmt(v) -> str:
@@ -123,9 +126,9 @@ def main(argv=None) -> int:
 
     try:
         # 1. up to the end of the learned relative insertion: is B in A?
-        first = play(a, skill_path, skill, model, out, "insertion", t_insert + 0.3)
+        first = play(a, skill_path, skill, model, out, "insertion", t_insert + 0.3, PLAYBACK_GAINS)
         # 2. the whole skill, with its gripper events (release)
-        whole = play(a, skill_path, skill, model, out, "full", model.tau + 1.0)
+        whole = play(a, skill_path, skill, model, out, "full", model.tau + 1.0, PLAYBACK_GAINS)
     except RuntimeError as e:
         print(e)
         print("skill: playback did not run (see the output above)")

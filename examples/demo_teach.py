@@ -39,7 +39,7 @@ TEACH: dict = {}
 # autonomous playback of the refined skill: the paper's target stiffness kappa = 1000 N/m (section
 # V); once the tubes are latched the two hands hold one rigid part, and a stiffer relative task
 # (the 4000 N/m default) fights the weld loop of grasp, grasp and latch
-PLAYBACK_GAINS = {"k_pos": 1000.0, "k_rot": 60.0}
+PLAYBACK_GAINS = {"k_pos": 1000.0, "k_rot": 60.0, "k_posture": 6.0}
 
 
 def refinement_plan(b) -> dict:

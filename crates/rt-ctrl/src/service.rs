@@ -419,9 +419,13 @@ fn serve(
             }
         };
         if let Some(m) = msg {
+            let loads_script = matches!(m, ToLoop::Script(_));
             if !to_loop.push(ToLoopSlot::new(m)) {
                 resp.ok = 0;
                 resp.error = 5;
+            } else if loads_script {
+                // the loop has a script from its next poll on
+                last.available[Mode::Script.code() as usize] = true;
             }
         }
         // give the loop a moment to apply it, so the status reflects the request
