@@ -66,7 +66,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-from collections.abc import Sequence
 
 import mujoco
 import numpy as np

@@ -500,6 +500,7 @@ impl Teach {
         match self.to_worker.push(ToWorker::Save(path)) {
             Ok(()) => Ok(()),
             Err(rtrb::PushError::Full(ToWorker::Save(p))) => Err(p),
+            // rtrb hands back the value that was pushed: an invariant, not an input
             Err(_) => unreachable!("pushed a Save"),
         }
     }
