@@ -162,8 +162,9 @@ pub struct ControlData {
     pub error_rate: Vector12,
     /// Impedance wrench `f = K e + D edot + K_f (F_d - F_e)` of eq. 29 (before `W_a`).
     pub wrench: Vector12,
-    /// Diagonal of the damping `D` used (from [`Damping`]).
-    pub damping: Vector12,
+    /// The damping `D` used (from [`Damping`]): a caller may keep the modal design of one tick
+    /// as [`Damping::Fixed`] for the next ones (it changes with the configuration slowly).
+    pub damping_matrix: Matrix12,
     /// Null-space joint acceleration `xi` of eq. 30.
     pub xi: DVector<f64>,
     /// Weighted extended Jacobian `J_w = diag(W_a, I) J_e`.
@@ -183,7 +184,7 @@ impl ControlData {
             error: Vector12::zeros(),
             error_rate: Vector12::zeros(),
             wrench: Vector12::zeros(),
-            damping: Vector12::zeros(),
+            damping_matrix: Matrix12::zeros(),
             xi: DVector::zeros(nv),
             j_w: DMatrix::zeros(12, nv),
             chol: DMatrix::zeros(nv, nv),
@@ -333,7 +334,7 @@ pub fn control_law(
     ctl.error_rate = input.reference.velocity - c.v_e;
     let damping_term = match gains.damping {
         Damping::Fixed(d) => {
-            ctl.damping = d.diagonal();
+            ctl.damping_matrix = d;
             d * ctl.error_rate
         }
         Damping::Ratio(zeta) => {
@@ -353,9 +354,8 @@ pub fn control_law(
             let modes = nalgebra::SymmetricEigen::new(r.transpose() * k_sym * r);
             let rates = modes.eigenvalues.map(|mu| 2.0 * zeta * mu.max(0.0).sqrt());
             let lq = r_inv.transpose() * modes.eigenvectors;
-            ctl.damping =
-                Vector12::from_fn(|i, _| (0..12).map(|k| lq[(i, k)].powi(2) * rates[k]).sum());
-            lq * (rates.component_mul(&(lq.transpose() * ctl.error_rate)))
+            ctl.damping_matrix = lq * Matrix12::from_diagonal(&rates) * lq.transpose();
+            ctl.damping_matrix * ctl.error_rate
         }
     };
     ctl.wrench =

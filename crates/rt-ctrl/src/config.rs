@@ -281,6 +281,9 @@ pub struct GainsConfig {
     pub k_rot: f64,
     /// Damping ratio of the Cartesian impedance on the task-space inertia (1 = critical).
     pub damping_ratio: f64,
+    /// The damping is designed on the task-space inertia every this many ticks and kept in
+    /// between (1..=100000; 1 = every tick, ~7 us more per tick).
+    pub damping_every_ticks: u64,
     /// Null-space joint damping gain `K_n` [1/s].
     pub k_null: f64,
     /// Null-space posture gain: `qdot_0 = k_posture (q_posture - q)` [1/s].
@@ -300,6 +303,7 @@ impl Default for GainsConfig {
             k_pos: 4000.0,
             k_rot: 150.0,
             damping_ratio: 1.0,
+            damping_every_ticks: 200,
             k_null: 10.0,
             k_posture: 2.0,
             armature: 0.01,
@@ -626,6 +630,12 @@ impl Config {
             return Err(ConfigError::Invalid {
                 what: "gains.home".into(),
                 reason: format!("needs {N_JOINTS} finite joint positions"),
+            });
+        }
+        if !(1..=100_000).contains(&g.damping_every_ticks) {
+            return Err(ConfigError::Invalid {
+                what: "gains.damping_every_ticks".into(),
+                reason: format!("must be in 1..=100000, got {}", g.damping_every_ticks),
             });
         }
         if self.looping.period_us == 0 || self.looping.period_us > 1_000_000 {

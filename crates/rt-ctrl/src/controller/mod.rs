@@ -52,7 +52,7 @@ mod simple;
 mod teach;
 
 pub use dmp::{dmp_state_reference, reference_dmp, GripperStep, PosturePath};
-pub use robot::Robot;
+pub use robot::{DampingSchedule, Robot};
 pub use script::ScriptBuffers;
 
 /// One behaviour of the controller (ros2_control's controller): `enter` when it becomes
@@ -281,6 +281,8 @@ impl Controller {
             ));
         }
         let damping = pbd_dualarm::Damping::Ratio(cfg.gains.damping_ratio);
+        let schedule =
+            robot::DampingSchedule::new(cfg.gains.damping_ratio, cfg.gains.damping_every_ticks);
         let mut gains =
             ControlGains::diagonal(&model, cfg.gains.k_pos, cfg.gains.k_rot, cfg.gains.k_null);
         gains.damping = damping;
@@ -304,7 +306,7 @@ impl Controller {
             teach_gains.damping = damping;
             teach_gains.k_f = pbd_dualarm::Matrix12::zeros();
             let t = crate::teach::Teach::new(&cfg.teach, &model, !cfg.looping.paced)?;
-            Some(teach::TeachPlayer::new(t, teach_gains))
+            Some(teach::TeachPlayer::new(t, teach_gains, schedule))
         };
         let mut home = [0.0; N_JOINTS];
         home.copy_from_slice(&cfg.gains.home);
@@ -312,6 +314,7 @@ impl Controller {
         let robot = Robot::new(
             model,
             gains,
+            schedule,
             cfg.looping.period_us as f64 * 1e-6,
             perm,
             effort,

@@ -4,19 +4,59 @@
 
 use nalgebra::{Vector3, Vector6};
 use pbd_dualarm::{
-    control_law, cooperative_jacobians, gravity_torques, ControlGains, ControlInput, Data, Model,
-    Reference, Vector12,
+    control_law, cooperative_jacobians, gravity_torques, ControlGains, ControlInput, Damping, Data,
+    Model, Reference, Vector12,
 };
 
 use crate::logger::ReferenceSample;
 use crate::wire::{PlantState, GRIPPER_CLOSED, N_JOINTS};
 
+/// The modal damping of eq. 29 on the task-space inertia `Lambda(q)` ([`Damping::Ratio`])
+/// designed every `every` ticks and kept as a fixed matrix in between: the design (an
+/// eigen-decomposition) costs about as much as the rest of the law, and `Lambda` changes slowly.
+#[derive(Debug, Clone, Copy)]
+pub struct DampingSchedule {
+    zeta: f64,
+    every: u64,
+    age: u64,
+}
+
+impl DampingSchedule {
+    pub fn new(zeta: f64, every: u64) -> Self {
+        DampingSchedule {
+            zeta,
+            every: every.max(1),
+            age: 0,
+        }
+    }
+
+    /// Design again on the next tick (the stiffness changed).
+    pub fn refresh(&mut self) {
+        self.age = 0;
+    }
+
+    fn before(&self, gains: &mut ControlGains) {
+        if self.age == 0 {
+            gains.damping = Damping::Ratio(self.zeta);
+        }
+    }
+
+    fn after(&mut self, gains: &mut ControlGains, data: &Data) {
+        if self.age == 0 {
+            gains.damping = Damping::Fixed(data.control.damping_matrix);
+        }
+        self.age = (self.age + 1) % self.every;
+    }
+}
+
 /// The robot as the players see it. Nothing here allocates after [`Robot::new`].
 pub struct Robot {
     pub model: Model,
     pub data: Data,
-    /// Cartesian gains of the impedance players (script segments may change them).
+    /// Cartesian gains of the impedance players (script segments may change them) and the
+    /// schedule of their damping design.
     pub gains: ControlGains,
+    pub damping: DampingSchedule,
     /// Loop period [s].
     pub dt: f64,
     /// wire index -> model dof index
@@ -45,6 +85,7 @@ impl Robot {
     pub fn new(
         model: Model,
         gains: ControlGains,
+        damping: DampingSchedule,
         dt: f64,
         perm: [usize; N_JOINTS],
         effort: [f64; N_JOINTS],
@@ -58,6 +99,7 @@ impl Robot {
             data: Data::new(&model),
             model,
             gains,
+            damping,
             dt,
             perm,
             effort,
@@ -133,21 +175,26 @@ impl Robot {
         }
     }
 
-    /// The bi-manual impedance law (eq. 28-32) tracking `target` with `gains` (the robot's own
-    /// when `None`), the null space pulled towards `null_q`; payload compensation; fills the
-    /// Cartesian part of `reference` (reference arm positions, the nominal cooperative pose,
-    /// stiffness, `W_a`, tracking error). `false` when the law rejected its input.
+    /// The bi-manual impedance law (eq. 28-32) tracking `target` with `gains` and their
+    /// damping schedule (the robot's own when `None`), the null space pulled towards `null_q`;
+    /// payload compensation; fills the Cartesian part of `reference` (reference arm positions,
+    /// the nominal cooperative pose, stiffness, `W_a`, tracking error). `false` when the law
+    /// rejected its input.
     pub fn impedance(
         &mut self,
         st: &PlantState,
         target: &Reference,
-        gains: Option<&ControlGains>,
+        gains: Option<(&mut ControlGains, &mut DampingSchedule)>,
         reference: &mut ReferenceSample,
     ) -> bool {
         for i in 0..N_JOINTS {
             self.qd0[self.perm[i]] = self.k_posture * (self.null_q[i] - st.q[i]);
         }
-        let gains = gains.unwrap_or(&self.gains);
+        let (gains, schedule) = match gains {
+            Some((g, s)) => (g, s),
+            None => (&mut self.gains, &mut self.damping),
+        };
+        schedule.before(gains);
         let input = ControlInput {
             q: &self.q,
             qd: &self.qd,
@@ -159,6 +206,7 @@ impl Robot {
         if control_law(&self.model, &mut self.data, gains, &input).is_err() {
             return false;
         }
+        schedule.after(gains, &self.data);
         for i in 0..N_JOINTS {
             self.tau[i] = self.data.control.tau_raw[self.perm[i]];
         }

@@ -170,6 +170,7 @@ fn set_k(robot: &mut Robot, block: usize, k: f64) {
             robot.gains.k[(i, i)] = k;
         }
     }
+    robot.damping.refresh();
 }
 
 impl Player for Script {

@@ -4,7 +4,7 @@
 
 use pbd_dualarm::ControlGains;
 
-use super::robot::Robot;
+use super::robot::{DampingSchedule, Robot};
 use super::{Events, Player};
 use crate::logger::{EventKind, ReferenceSample};
 use crate::teach::{Teach, WorkerReport};
@@ -14,11 +14,16 @@ use crate::wire::{PlantState, GRIPPER_CLOSED};
 pub struct TeachPlayer {
     pub teach: Teach,
     gains: ControlGains,
+    damping: DampingSchedule,
 }
 
 impl TeachPlayer {
-    pub fn new(teach: Teach, gains: ControlGains) -> Self {
-        TeachPlayer { teach, gains }
+    pub fn new(teach: Teach, gains: ControlGains, damping: DampingSchedule) -> Self {
+        TeachPlayer {
+            teach,
+            gains,
+            damping,
+        }
     }
 }
 
@@ -56,7 +61,12 @@ impl Player for TeachPlayer {
         reference.nu = status.nu;
         reference.cycle = u64::from(status.cycle);
         reference.direction = f64::from(status.direction);
-        if !robot.impedance(st, &target, Some(&self.gains), reference) {
+        if !robot.impedance(
+            st,
+            &target,
+            Some((&mut self.gains, &mut self.damping)),
+            reference,
+        ) {
             return false;
         }
         // after the law: the push, the wrenches, the recording (see crate::teach)
