@@ -25,7 +25,7 @@ import sys
 
 import numpy as np
 
-from pbd import dmp, dualarm, learn
+from pbd import dmp, dualarm, learn, quat
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 S_REL, S_ABS = 4.0, 8.4  # truth path's insertion points (ends of the two insertion segments)
@@ -139,18 +139,6 @@ def rot_deg(qa, qb) -> float:
     return math.degrees(2.0 * math.acos(min(1.0, d)))
 
 
-def _qmul(a, b):
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
-
-
-def _rot(q, v):
-    qv = _qmul(_qmul(q, np.array([0.0, *v])), q * np.array([1, -1, -1, -1]))
-    return qv[1:]
-
-
 def insertion_errors(skill_path: pathlib.Path, truth: dict) -> dict:
     """Path error of the skill's DMP at the task's two insertion points (the truth path at
     s = 4.0 and 8.4), in the coordinates each insertion is about, at the point of the skill's
@@ -162,10 +150,9 @@ def insertion_errors(skill_path: pathlib.Path, truth: dict) -> dict:
     n = int(round(model.tau / 0.002))
     _, pa, qa, pr, qr = model.rollout(0.002, np.ones(n))
     arms = [dualarm.arms_from_absolute_relative(pa[k], qa[k], pr[k], qr[k]) for k in range(len(pa))]
-    conj = np.array([1.0, -1.0, -1.0, -1.0])
-
     def relative(p1, q1, p2, q2):
-        return _rot(np.asarray(q1) * conj, np.asarray(p2) - np.asarray(p1)), _qmul(np.asarray(q1) * conj, q2)
+        c1 = quat.conj(np.asarray(q1, float))
+        return quat.rotate(c1, np.asarray(p2, float) - np.asarray(p1, float)), quat.mul(c1, np.asarray(q2, float))
 
     t = np.asarray(truth["t"])
     res = {}
