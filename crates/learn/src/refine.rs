@@ -14,6 +14,10 @@ use pbd_dmp::{BimanualDmp, DmpSettings, PhaseSignal};
 use pbd_dualarm::{absolute_relative_near, arms_from_absolute_relative, CoopPose, Pose};
 use pbd_quat::{rotation_error, Quat};
 
+/// Environment stiffness above this [N/m] is fitted as this (the playback's target stiffness
+/// `kappa` is 1000 N/m by default: anything stiffer gives the stiffness floor of eq. 34).
+pub const STIFFNESS_FIT_MAX: f64 = 5000.0;
+
 /// Upper bound of the nominal samples a refinement keeps (`nominal_samples`): 60 s at 100 Hz.
 pub const MAX_SAMPLES: usize = 6000;
 
@@ -464,9 +468,11 @@ pub fn fill_nearest<T: Copy>(values: &[Option<T>]) -> Vec<Option<T>> {
 /// configuration is optimised again along the refined path (`crate::config::optimise` with
 /// the skill's configuration settings): the path the robot now follows may need another
 /// redundancy resolution than the observed one (a corrected hand orientation can bring a wrist
-/// to its limit or singularity). Where the teaching never went, `nu`
-/// continues the nearest recorded speed (a skill must not stop where nobody pushed), the force
-/// is zero and the environment stiffness zero (no contact was seen there).
+/// to its limit or singularity). Where this session never went, `base`'s profiles (an earlier
+/// session) carry on; where no session went, `nu` continues the nearest recorded speed (a
+/// skill must not stop where nobody pushed), the force and the environment stiffness are zero
+/// (no contact was seen there). The `W_a` schedule is derived from the absolute force
+/// ([`w_a_schedule`], [`WaSettings::default`]); without an absolute contact it stays `None`.
 pub fn refined_skill(
     base: &Skill,
     path: &NominalPath,
@@ -477,28 +483,67 @@ pub fn refined_skill(
     let settings = *base.dmp.settings();
     let mut skill = base.clone();
     skill.dmp = path.encode(&settings)?;
-    let nu: Vec<Option<[f64; 1]>> = profiles.nu.iter().map(|v| v.map(|v| [v])).collect();
+    // where this session did not go, the base skill's profiles (an earlier session) carry on
+    let r = &base.refinement;
+    let nu = merged(
+        &path.phases,
+        &profiles
+            .nu
+            .iter()
+            .map(|v| v.map(|v| [v]))
+            .collect::<Vec<_>>(),
+        &r.nu,
+    )?;
+    let force = merged(&path.phases, &profiles.force, &r.force)?;
+    let stiffness = merged(&path.phases, &profiles.stiffness, &r.stiffness)?;
     let fitted_nu = fit_profile(&settings, &path.phases, &fill_nearest(&nu))?;
-    let touched = profiles.force.iter().any(Option::is_some);
-    let zero_filled = |v: &[Option<[f64; 12]>]| -> Vec<Option<[f64; 12]>> {
-        v.iter().map(|x| Some(x.unwrap_or([0.0; 12]))).collect()
-    };
-    let stiffness_filled: Vec<Option<[f64; 6]>> = profiles
-        .stiffness
-        .iter()
-        .map(|x| Some(x.unwrap_or([0.0; 6])))
-        .collect();
-    let (force, stiffness) = if touched {
+    let touched = force.iter().any(Option::is_some);
+    let (fitted_force, fitted_stiffness) = if touched {
+        // where teaching never went there was no contact
+        let zeros = |v: &[Option<[f64; 12]>]| {
+            v.iter()
+                .map(|x| Some(x.unwrap_or([0.0; 12])))
+                .collect::<Vec<_>>()
+        };
+        // the estimate is bounded before the fit: a latched or welded coupling reads as
+        // 1e5-1e6 N/m, which would make the fit ring (eq. 34 needs nothing above kappa)
+        let zeros6 = |v: &[Option<[f64; 6]>]| {
+            v.iter()
+                .map(|x| {
+                    Some(
+                        x.unwrap_or([0.0; 6])
+                            .map(|s| s.clamp(0.0, STIFFNESS_FIT_MAX)),
+                    )
+                })
+                .collect::<Vec<_>>()
+        };
         (
-            fit_profile(&settings, &path.phases, &zero_filled(&profiles.force))?,
-            fit_profile(&settings, &path.phases, &stiffness_filled)?,
+            fit_profile(&settings, &path.phases, &zeros(&force))?,
+            fit_profile(&settings, &path.phases, &zeros6(&stiffness))?,
         )
     } else {
         (None, None)
     };
-    skill.refinement.nu = fitted_nu.or(base.refinement.nu.clone());
-    skill.refinement.force = force.or(base.refinement.force.clone());
-    skill.refinement.stiffness = stiffness.or(base.refinement.stiffness.clone());
+    // the W_a schedule from the recorded absolute forces (same weight on its 6 axes)
+    let w_a = if touched {
+        let f_a: Vec<f64> = force
+            .iter()
+            .map(|f| f.map_or(0.0, |f| Vector3::new(f[0], f[1], f[2]).norm()))
+            .collect();
+        match w_a_schedule(&path.times, &f_a, &WaSettings::default())? {
+            Some(w) => {
+                let rows: Vec<Option<[f64; 6]>> = w.iter().map(|w| Some([*w; 6])).collect();
+                fit_profile(&settings, &path.phases, &rows)?
+            }
+            None => None,
+        }
+    } else {
+        None
+    };
+    skill.refinement.w_a = w_a.or(r.w_a.clone());
+    skill.refinement.nu = fitted_nu.or(r.nu.clone());
+    skill.refinement.force = fitted_force.or(r.force.clone());
+    skill.refinement.stiffness = fitted_stiffness.or(r.stiffness.clone());
     skill.refinement.cycles = base.refinement.cycles + cycles;
     if let Some(model) = model {
         let config = &base.provenance.config_settings;
@@ -524,6 +569,124 @@ pub fn refined_skill(
         );
     }
     Ok(skill)
+}
+
+/// How the absolute-task weight `W_a` (eq. 28-32) is scheduled from the learned force profile
+/// (paper section V: only the relative task matters until the parts meet the environment, and
+/// the weights are raised before an absolute force is detected).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WaSettings {
+    /// An absolute force `|F_a|` above this marks the absolute contact onset [N], > 0.
+    pub onset_force: f64,
+    /// The force is the running median over this window [s of nominal time], >= 0 (a person
+    /// pushing hard accelerates the parts: short inertial spikes of a few newtons are no
+    /// contact).
+    pub median_s: f64,
+    /// The weight is fully up this long before the onset [s of nominal time], >= 0.
+    pub lead_s: f64,
+    /// Duration of the smooth (C2, quintic) rise from `low` to 1 [s], > 0.
+    pub ramp_s: f64,
+    /// The weight before the rise, in [0, 1] (0: relative task only).
+    pub low: f64,
+}
+
+impl Default for WaSettings {
+    fn default() -> Self {
+        WaSettings {
+            onset_force: 5.0,
+            median_s: 0.3,
+            lead_s: 0.5,
+            ramp_s: 1.0,
+            low: 0.0,
+        }
+    }
+}
+
+/// The `W_a` weight at each nominal time `times` (s, increasing) from the absolute force
+/// magnitudes `f_a` recorded there: `low` until `t_on - lead_s - ramp_s`, a quintic
+/// smooth-step (zero first and second derivative at both ends, so the torques and joint
+/// velocities have no jump) up to 1 at `t_on - lead_s`, 1 after, where `t_on` is the first
+/// time the running median of `|F_a|` over `median_s` reaches `onset_force`. `None` when no
+/// absolute contact was recorded (keep `W_a = I`).
+pub fn w_a_schedule(
+    times: &[f64],
+    f_a: &[f64],
+    s: &WaSettings,
+) -> Result<Option<Vec<f64>>, LearnError> {
+    let bad = |reason: &str| {
+        Err(LearnError::InvalidSetting {
+            name: "w_a schedule",
+            reason: reason.into(),
+        })
+    };
+    if !(s.onset_force.is_finite() && s.onset_force > 0.0) {
+        return bad("onset_force must be finite and > 0");
+    }
+    if !(s.median_s.is_finite() && s.median_s >= 0.0) {
+        return bad("median_s must be finite and >= 0");
+    }
+    if !(s.lead_s.is_finite() && s.lead_s >= 0.0 && s.ramp_s.is_finite() && s.ramp_s > 0.0) {
+        return bad("lead_s must be >= 0 and ramp_s > 0");
+    }
+    if !(s.low.is_finite() && (0.0..=1.0).contains(&s.low)) {
+        return bad("low must be in [0, 1]");
+    }
+    if times.len() != f_a.len() {
+        return bad("times and forces differ in length");
+    }
+    if times.iter().chain(f_a).any(|v| !v.is_finite()) {
+        return bad("non-finite time or force");
+    }
+    let half = s.median_s / 2.0;
+    let mut window = Vec::new();
+    let onset = (0..times.len()).find(|&k| {
+        window.clear();
+        window.extend(
+            (0..times.len())
+                .filter(|&j| (times[j] - times[k]).abs() <= half)
+                .map(|j| f_a[j]),
+        );
+        window.sort_by(f64::total_cmp);
+        window[window.len() / 2] >= s.onset_force
+    });
+    let Some(k) = onset else {
+        return Ok(None);
+    };
+    let full = times[k] - s.lead_s;
+    let start = full - s.ramp_s;
+    Ok(Some(
+        times
+            .iter()
+            .map(|&t| {
+                let u = ((t - start) / s.ramp_s).clamp(0.0, 1.0);
+                let smooth = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+                s.low + (1.0 - s.low) * smooth
+            })
+            .collect(),
+    ))
+}
+
+/// A recorded profile with the unrecorded samples taken from `earlier` (a previous session's
+/// fitted profile) where there is one.
+fn merged<const D: usize>(
+    phases: &[f64],
+    recorded: &[Option<[f64; D]>],
+    earlier: &Option<PhaseSignal>,
+) -> Result<Vec<Option<[f64; D]>>, LearnError> {
+    let Some(e) = earlier.as_ref().filter(|e| e.dim() == D) else {
+        return Ok(recorded.to_vec());
+    };
+    phases
+        .iter()
+        .zip(recorded)
+        .map(|(x, v)| match v {
+            Some(v) => Ok(Some(*v)),
+            None => {
+                let y = e.eval(*x)?;
+                Ok(Some(std::array::from_fn(|i| y[i])))
+            }
+        })
+        .collect()
 }
 
 /// A position as a `[p_a; p_r]` 6-vector (the order of [`tangents`]).
@@ -699,5 +862,67 @@ mod tests {
         }
         assert_eq!(phase_index(2.0, alpha, n), 0);
         assert_eq!(phase_index(1e-9, alpha, n), n - 1);
+    }
+
+    #[test]
+    fn w_a_rises_smoothly_before_the_absolute_contact() {
+        let times: Vec<f64> = (0..1001).map(|k| k as f64 * 0.01).collect();
+        // absolute contact from t = 7 s on (a 1 N blip at 2 s stays below the onset)
+        let f: Vec<f64> = times
+            .iter()
+            .map(|&t| {
+                if t >= 7.0 {
+                    5.0
+                } else if (t - 2.0).abs() < 0.005 {
+                    1.0
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let s = WaSettings::default();
+        let w = w_a_schedule(&times, &f, &s).unwrap().unwrap();
+        let at = |t: f64| w[(t / 0.01).round() as usize];
+        // low until 7 - 0.5 - 1 = 5.5 s, 1 from 6.5 s, the quintic in between
+        assert_eq!(at(5.5), 0.0);
+        assert_eq!(at(6.5), 1.0);
+        assert_eq!(at(9.0), 1.0);
+        assert!((at(6.0) - 0.5).abs() < 1e-12);
+        let u: f64 = 0.25;
+        assert!((at(5.75) - u.powi(3) * (10.0 - 15.0 * u + 6.0 * u * u)).abs() < 1e-12);
+        // no jump: the largest step is the quintic's peak slope 15/8 per ramp_s
+        let step = w
+            .windows(2)
+            .map(|p| (p[1] - p[0]).abs())
+            .fold(0.0, f64::max);
+        assert!(step <= 1.875 * 0.01 / s.ramp_s + 1e-12, "{step}");
+        // the slope vanishes at both ends of the rise
+        assert!(at(5.51) < 1e-4 && 1.0 - at(6.49) < 1e-4);
+        // a higher floor
+        let low = WaSettings { low: 0.2, ..s };
+        assert_eq!(w_a_schedule(&times, &f, &low).unwrap().unwrap()[0], 0.2);
+        // no absolute contact: no schedule (W_a = I)
+        assert!(w_a_schedule(&times, &vec![0.5; times.len()], &s)
+            .unwrap()
+            .is_none());
+        // bad settings and input
+        for bad in [
+            WaSettings {
+                onset_force: 0.0,
+                ..s
+            },
+            WaSettings { ramp_s: 0.0, ..s },
+            WaSettings {
+                lead_s: f64::NAN,
+                ..s
+            },
+            WaSettings { low: 1.5, ..s },
+        ] {
+            assert!(matches!(
+                w_a_schedule(&times, &f, &bad),
+                Err(LearnError::InvalidSetting { .. })
+            ));
+        }
+        assert!(w_a_schedule(&times[..10], &f, &s).is_err());
     }
 }
