@@ -99,6 +99,10 @@ pub enum Mode {
     /// Kinesthetic teaching (section III): the skill of `[teach] skill` under the teaching
     /// stiffness, driven and deformed by the operator's push (eq. 17-20).
     Teach,
+    /// Autonomous execution (section IV) of the skill of `[play] skill`: the move to its
+    /// initial configuration, then the skill at its learned speed with adapted stiffness
+    /// (eq. 33-34), the `W_a` schedule (eq. 28-32) and optional force feedback.
+    Play,
 }
 
 impl Mode {
@@ -112,6 +116,7 @@ impl Mode {
             "script" => Mode::Script,
             "dmp" => Mode::Dmp,
             "teach" => Mode::Teach,
+            "play" => Mode::Play,
             _ => return None,
         })
     }
@@ -125,6 +130,7 @@ impl Mode {
             Mode::Script => "script",
             Mode::Dmp => "dmp",
             Mode::Teach => "teach",
+            Mode::Play => "play",
         }
     }
     /// Numeric code (logged in the reference channel and `PlantCommand::mode` detail).
@@ -137,6 +143,7 @@ impl Mode {
             Mode::Script => 3,
             Mode::Dmp => 6,
             Mode::Teach => 7,
+            Mode::Play => 8,
         }
     }
 }
@@ -323,6 +330,9 @@ pub struct PayloadConfig {
     pub right_mass: f64,
     /// Its centre of mass in the right TCP frame [m].
     pub right_com: [f64; 3],
+    /// The wrist F/T sensor frames (left, right) of the URDF whose readings teach and play
+    /// mode map to task wrenches (eq. 21-24), the payload's weight removed.
+    pub sensor_frames: [String; 2],
 }
 
 impl Default for PayloadConfig {
@@ -332,6 +342,7 @@ impl Default for PayloadConfig {
             left_com: [0.0; 3],
             right_mass: 0.0,
             right_com: [0.0; 3],
+            sensor_frames: ["left_ft_sensor".into(), "right_ft_sensor".into()],
         }
     }
 }
@@ -443,8 +454,6 @@ pub struct TeachConfig {
     pub decimation: u64,
     /// Contact starts above this force [N].
     pub contact_force: f64,
-    /// The wrist F/T sensor frames (left, right) of the URDF.
-    pub sensor_frames: [String; 2],
 }
 
 impl Default for TeachConfig {
@@ -471,7 +480,6 @@ impl Default for TeachConfig {
             window: 40,
             decimation: 10,
             contact_force: 2.0,
-            sensor_frames: ["left_ft_sensor".into(), "right_ft_sensor".into()],
         }
     }
 }
@@ -538,6 +546,107 @@ impl TeachConfig {
     }
 }
 
+/// Play mode (autonomous execution of a skill, section IV).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlayConfig {
+    /// The skill file to play (refined by teach mode, or straight from `pbd-learn observe`).
+    pub skill: String,
+    /// Peak joint speed of the minimum-jerk move to the skill's initial configuration
+    /// [rad/s], 0.01..=2.
+    pub move_speed: f64,
+    /// Shortest duration of that move [s], 0.1..=60.
+    pub move_min_s: f64,
+    /// Hold at the initial configuration before the skill starts [s], 0..=10.
+    pub settle_s: f64,
+    /// Operator speed scale on top of the learned `nu(x)`, (0, 4] (`ctl nu-scale X`).
+    pub nu_scale: f64,
+    /// Play at the learned `nu(x)` (eq. 16); `false`: the demonstration's speed, `nu = 1`.
+    pub learned_speed: bool,
+    /// Bounds of the learned `nu(x)` as played, 0.05..=nu_max..=4 (a fit that dips towards 0
+    /// would stall the phase).
+    pub nu_min: f64,
+    pub nu_max: f64,
+    /// Adapt the positional stiffness along the phase from the learned environment stiffness,
+    /// `K = max(kappa - Sigma, floor)` (eq. 33-34); `false`: `K = kappa` everywhere.
+    pub adapt_stiffness: bool,
+    /// Target stiffness `kappa` [N/m] (paper: 1000), 1..=1e5.
+    pub kappa: f64,
+    /// Smallest adapted stiffness [N/m] (paper: 100), in (0, kappa].
+    pub floor: f64,
+    /// Rotational stiffness of the absolute and relative task [N m/rad], 0.1..=1e4 (not
+    /// adapted: the estimator of eq. 25 is positional).
+    pub k_rot: f64,
+    /// Follow the skill's `W_a` schedule (`refinement.w_a`, eq. 28-32); `false`: `W_a = I`.
+    pub w_a_schedule: bool,
+    /// Force feedback gain `g` per task axis `[F_a, M_a, F_r, M_r]`, 0..=10 (0: off, the
+    /// default): on an axis with `g > 0`, `K_f = 1 + g` acts on `F_d(x) - F_e` with the learned
+    /// force profile as `F_d` and the measured wrench as `F_e` (eq. 29), so the contact force
+    /// settles at `F_d + K e / (1 + g)`.
+    pub force_gain: [f64; 12],
+}
+
+impl Default for PlayConfig {
+    fn default() -> Self {
+        Self {
+            skill: String::new(),
+            move_speed: 0.4,
+            move_min_s: 1.0,
+            settle_s: 0.5,
+            nu_scale: 1.0,
+            learned_speed: true,
+            nu_min: 0.2,
+            nu_max: 3.0,
+            adapt_stiffness: true,
+            kappa: 1000.0,
+            floor: 100.0,
+            k_rot: 60.0,
+            w_a_schedule: true,
+            force_gain: [0.0; 12],
+        }
+    }
+}
+
+/// Bound of `[play] nu_scale` and of `ctl nu-scale`.
+pub const NU_SCALE_MAX: f64 = 4.0;
+
+impl PlayConfig {
+    fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |what: &str, reason: String| {
+            Err(ConfigError::Invalid {
+                what: format!("play.{what}"),
+                reason,
+            })
+        };
+        for (w, v, lo, hi) in [
+            ("move_speed", self.move_speed, 0.01, 2.0),
+            ("move_min_s", self.move_min_s, 0.1, 60.0),
+            ("settle_s", self.settle_s, 0.0, 10.0),
+            ("nu_scale", self.nu_scale, 1e-3, NU_SCALE_MAX),
+            ("nu_max", self.nu_max, 0.05, NU_SCALE_MAX),
+            ("nu_min", self.nu_min, 0.05, self.nu_max),
+            ("kappa", self.kappa, 1.0, 1e5),
+            ("floor", self.floor, 1e-3, self.kappa),
+            ("k_rot", self.k_rot, 0.1, 1e4),
+        ] {
+            if !(v.is_finite() && v >= lo && v <= hi) {
+                return bad(w, format!("must be in [{lo}, {hi}], got {v}"));
+            }
+        }
+        if let Some(i) = self
+            .force_gain
+            .iter()
+            .position(|g| !(g.is_finite() && (0.0..=10.0).contains(g)))
+        {
+            return bad(
+                &format!("force_gain[{i}]"),
+                format!("must be in [0, 10], got {}", self.force_gain[i]),
+            );
+        }
+        Ok(())
+    }
+}
+
 /// The whole configuration.
 #[derive(Debug, Clone, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
@@ -565,6 +674,8 @@ pub struct Config {
     pub dmp: DmpConfig,
     /// Teach mode.
     pub teach: TeachConfig,
+    /// Play mode.
+    pub play: PlayConfig,
     /// URDF of the robot model.
     pub urdf: String,
 }
@@ -721,6 +832,13 @@ impl Config {
             return Err(ConfigError::Invalid {
                 what: "teach.skill".into(),
                 reason: "mode \"teach\" needs [teach] skill = \"skill.json\"".into(),
+            });
+        }
+        self.play.validate()?;
+        if self.mode == Mode::Play && self.play.skill.is_empty() {
+            return Err(ConfigError::Invalid {
+                what: "play.skill".into(),
+                reason: "mode \"play\" needs [play] skill = \"skill.json\"".into(),
             });
         }
         if self.mode == Mode::Dmp && self.dmp.path.is_empty() {

@@ -88,6 +88,8 @@ pub struct RunSummary {
     pub script_done: bool,
     /// Teach mode: counters at the end, and the refined skill written (`Ok(path)`) or why not.
     pub teach: Option<(crate::teach::TeachStatus, Option<Result<String, String>>)>,
+    /// Play mode: progress at the end (stage, times of the skill's start, release and end).
+    pub play: Option<crate::controller::PlayStatus>,
 }
 
 impl RunSummary {
@@ -98,7 +100,7 @@ impl RunSummary {
             .as_ref()
             .map_or((0, 0), |l| (l.messages, l.dropped));
         format!(
-            "{{\"pbd_ctrl\":{{\"ticks\":{},\"ended_by\":\"{}\",\"faults\":{},\"compute\":{},\"jitter\":{},\"overruns\":{},\"wall_s\":{:.4},\"sim_s\":{:.4},\"realtime_factor\":{:.3},\"tracking_rms_mm\":{:.4},\"tracking_max_mm\":{:.4},\"plant_exit\":{},\"log_messages\":{},\"log_dropped\":{},\"sched_fifo\":{},\"mlockall\":{},\"script_done\":{},\"teach\":{}}}}}",
+            "{{\"pbd_ctrl\":{{\"ticks\":{},\"ended_by\":\"{}\",\"faults\":{},\"compute\":{},\"jitter\":{},\"overruns\":{},\"wall_s\":{:.4},\"sim_s\":{:.4},\"realtime_factor\":{:.3},\"tracking_rms_mm\":{:.4},\"tracking_max_mm\":{:.4},\"plant_exit\":{},\"log_messages\":{},\"log_dropped\":{},\"sched_fifo\":{},\"mlockall\":{},\"script_done\":{},\"teach\":{},\"play\":{}}}}}",
             self.ticks,
             self.ended_by,
             self.faults,
@@ -117,7 +119,27 @@ impl RunSummary {
             self.realtime.as_ref().is_some_and(|r| r.locked),
             self.script_done,
             self.teach_json(),
+            self.play_json(),
         )
+    }
+
+    fn play_json(&self) -> String {
+        let Some(p) = &self.play else {
+            return "null".into();
+        };
+        let t = |v: f64| serde_json::Value::from(if v.is_finite() { Some(v) } else { None });
+        serde_json::json!({
+            "stage": p.stage.name(),
+            "phase": p.phase,
+            "nu_scale": p.nu_scale,
+            "move_s": t(p.move_s),
+            "skill_start_s": t(p.skill_start),
+            "release_s": t(p.release),
+            "skill_end_s": t(p.skill_end),
+            // the execution time of the skill: start to release (end without a release)
+            "execution_s": t(if p.release.is_finite() { p.release } else { p.skill_end } - p.skill_start),
+        })
+        .to_string()
     }
 
     fn teach_json(&self) -> String {
@@ -627,6 +649,7 @@ pub fn run_loop(
         realtime,
         script_done: ctrl.script_progress().2,
         teach,
+        play: ctrl.play_status(),
     })
 }
 
@@ -664,6 +687,9 @@ pub fn run(cfg: &Config, commands: &mut dyn Commands) -> Result<RunSummary, RunE
     keep_threads_off_loop_cpu(cfg);
     let prefix = run_prefix(cfg);
     let mut ctrl = Controller::new(cfg)?;
+    for w in &ctrl.warnings {
+        eprintln!("pbd-ctrl run: warning: {w}");
+    }
     let settings = IpcSettings::default()
         .prefix(&prefix)
         .node_name("pbd-ctrl")

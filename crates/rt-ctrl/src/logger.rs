@@ -131,10 +131,14 @@ pub struct ReferenceSample {
     /// Teach mode: the operator's push inferred from the impedance deviation (eq. 17),
     /// `[F_a, M_a, F_r, M_r]`.
     pub f_inferred: [f64; 12],
-    /// Teach mode: the measured absolute/relative wrench, robot on environment (eq. 21-24).
+    /// Teach and play mode: the measured absolute/relative wrench `F_e`, robot on environment
+    /// (eq. 21-24).
     pub f_measured: [f64; 12],
-    /// Teach mode: estimated environment stiffness `[Sigma_a, Sigma_r]` (eq. 25) [N/m].
+    /// Teach mode: estimated environment stiffness `[Sigma_a, Sigma_r]` (eq. 25) [N/m]; play
+    /// mode: the learned one at the current phase (what eq. 34 subtracts).
     pub sigma: [f64; 6],
+    /// Play mode: the learned force profile at the current phase, `F_d` of eq. 29.
+    pub f_desired: [f64; 12],
 }
 
 /// Loop statistics over the last reporting window (microseconds).
@@ -177,11 +181,14 @@ pub enum EventKind {
     SkillSaved = 42,
     SaveFailed = 43,
     ReencodeFailed = 44,
+    PlayStarted = 50,
+    PlayFinished = 51,
+    NuScale = 52,
 }
 
 impl EventKind {
     /// All kinds.
-    pub const ALL: [EventKind; 18] = [
+    pub const ALL: [EventKind; 21] = [
         Self::Started,
         Self::ModeChanged,
         Self::Segment,
@@ -200,6 +207,9 @@ impl EventKind {
         Self::SkillSaved,
         Self::SaveFailed,
         Self::ReencodeFailed,
+        Self::PlayStarted,
+        Self::PlayFinished,
+        Self::NuScale,
     ];
 
     /// The kind with this numeric code.
@@ -231,6 +241,11 @@ impl EventKind {
             Self::SkillSaved => "teach: refined skill written (value = cycles)",
             Self::SaveFailed => "teach: the refined skill could not be written",
             Self::ReencodeFailed => "teach: blending or re-encoding failed, the DMP is kept",
+            Self::PlayStarted => {
+                "play: at the initial configuration, the skill starts (value = move time s)"
+            }
+            Self::PlayFinished => "play: the skill's phase reached its end (value = skill s)",
+            Self::NuScale => "play: operator speed scale set (value = nu_scale)",
         }
     }
 }
@@ -246,6 +261,9 @@ pub struct EventSample {
 }
 
 /// Anything the real-time thread logs.
+// the records travel by value through a preallocated ring: boxing the large variant would
+// allocate on the loop
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy)]
 pub enum Record {
     State(PlantState),
@@ -284,6 +302,7 @@ pub fn reference_layout() -> StructLayout {
             field!(ReferenceSample, f_inferred, "f64", 12),
             field!(ReferenceSample, f_measured, "f64", 12),
             field!(ReferenceSample, sigma, "f64", 6),
+            field!(ReferenceSample, f_desired, "f64", 12),
         ],
     }
 }

@@ -10,7 +10,7 @@
 //!   timeout, and prints a JSON summary. `--corrupt-seq-at K` answers tick K with a wrong
 //!   `seq` (to test the plant's check).
 //!
-//! - `pbd-ctrl ctl --prefix P status|stop|mode M|gripper L R|load SCRIPT.toml|save-skill PATH` talks to a
+//! - `pbd-ctrl ctl --prefix P status|stop|mode M|gripper L R|load SCRIPT.toml|save-skill PATH|nu-scale X` talks to a
 //!   running daemon's control service (iceoryx2 request-response `P/control`) and prints the
 //!   answer as JSON.
 //! - `pbd-ctrl run [--config scenario.toml] [--paced] [--mode M] [--prefix P] [--log PATH]
@@ -27,7 +27,7 @@ use pbd_rt_ctrl::ipc::{IceoryxPlant, IpcSettings, WaitMode};
 use pbd_rt_ctrl::plant::{Plant, PlantError};
 use pbd_rt_ctrl::wire::{self, PlantCommand, PlantState, N_JOINTS};
 
-const USAGE: &str = "usage: pbd-ctrl run [--config F] [--paced] [--mode hold|joint|cartesian|script|dmp|teach|zero] [--prefix P] [--log PATH] [--duration S] [--no-spawn] [--plant-arg ARG]...\n       pbd-ctrl ctl --prefix P status|stop|mode M|gripper open|close open|close|load SCRIPT.toml|save-skill PATH\n       pbd-ctrl wire-layout\n       pbd-ctrl echo-hold [--prefix P] [--spin] [--ticks N] [--kp KP] [--kd KD] [--startup-timeout-ms T] [--idle-timeout-ms T] [--corrupt-seq-at K]";
+const USAGE: &str = "usage: pbd-ctrl run [--config F] [--paced] [--mode hold|joint|cartesian|script|dmp|teach|play|zero] [--prefix P] [--log PATH] [--duration S] [--no-spawn] [--plant-arg ARG]...\n       pbd-ctrl ctl --prefix P status|stop|mode M|gripper open|close open|close|load SCRIPT.toml|save-skill PATH|nu-scale X\n       pbd-ctrl wire-layout\n       pbd-ctrl echo-hold [--prefix P] [--spin] [--ticks N] [--kp KP] [--kd KD] [--startup-timeout-ms T] [--idle-timeout-ms T] [--corrupt-seq-at K]";
 
 #[derive(Debug)]
 struct EchoArgs {
@@ -306,6 +306,13 @@ fn ctl_cmd(args: &[String]) -> ExitCode {
             req.path[..b.len()].copy_from_slice(b);
             req.path_len = b.len() as u64;
         }
+        ["nu-scale", v] => match v.parse::<f64>() {
+            Ok(x) => {
+                req.kind = kind::NU_SCALE;
+                req.value = x;
+            }
+            Err(_) => return fail(format!("nu-scale needs a number, got {v:?}")),
+        },
         _ => return fail(format!("unknown request {rest:?}")),
     }
     match request(&prefix, &req, Duration::from_secs(5)) {

@@ -17,7 +17,7 @@ use std::thread::JoinHandle;
 
 use iceoryx2::prelude::*;
 
-use crate::config::{Config, Mode, Segment};
+use crate::config::{Config, Mode, Segment, NU_SCALE_MAX};
 use crate::controller::{Controller, Events, ScriptBuffers};
 use crate::daemon::{Commands, LoopStatus};
 use crate::logger::{ring, EventKind, RingConsumer, RingProducer};
@@ -39,6 +39,8 @@ pub mod kind {
     pub const STOP: u64 = 5;
     /// Teach mode: write the refined skill to `path`.
     pub const SAVE_SKILL: u64 = 6;
+    /// Play mode: set the operator's speed scale to `value`, (0, `NU_SCALE_MAX`].
+    pub const NU_SCALE: u64 = 7;
 }
 
 /// A control request.
@@ -52,6 +54,8 @@ pub struct ControlRequest {
     pub mode: u64,
     /// Gripper commands for [`kind::GRIPPER`].
     pub gripper: [u64; 2],
+    /// Number for [`kind::NU_SCALE`].
+    pub value: f64,
     /// Length of `path`.
     pub path_len: u64,
     /// UTF-8 path for [`kind::LOAD_SCRIPT`].
@@ -64,6 +68,7 @@ impl Default for ControlRequest {
             kind: kind::STATUS,
             mode: 0,
             gripper: [0; 2],
+            value: 0.0,
             path_len: 0,
             path: [0; 256],
         }
@@ -78,7 +83,7 @@ pub struct ControlResponse {
     /// 1 accepted, 0 rejected.
     pub ok: u64,
     /// Why rejected: 1 unknown kind, 2 unknown mode, 3 bad gripper, 4 bad file, 5 loop busy,
-    /// 6 not available (e.g. no teach mode set up).
+    /// 6 not available (e.g. no teach mode set up), 7 value out of range.
     pub error: u64,
     /// Commanded mode code.
     pub mode: u64,
@@ -104,6 +109,12 @@ pub struct ControlResponse {
     pub teach_phase: f64,
     /// Teach mode: speed scale `nu`.
     pub teach_nu: f64,
+    /// Play mode: stage (0 no play mode, 1 move, 2 settle, 3 skill, 4 done).
+    pub play_stage: u64,
+    /// Play mode: DMP phase, speed scale `nu` and the operator's `nu_scale`.
+    pub play_phase: f64,
+    pub play_nu: f64,
+    pub play_nu_scale: f64,
 }
 
 enum ToLoop {
@@ -111,6 +122,7 @@ enum ToLoop {
     Gripper([u64; 2]),
     Script(Box<ScriptBuffers>),
     SaveSkill(Option<Box<std::path::PathBuf>>),
+    NuScale(f64),
     Stop,
 }
 
@@ -122,8 +134,9 @@ struct Snapshot {
     script_time: f64,
     script_done: bool,
     teach: Option<crate::teach::TeachStatus>,
+    play: Option<crate::controller::PlayStatus>,
     /// Which modes have what they need (`Controller::can_enter`), by mode code.
-    available: [bool; 8],
+    available: [bool; 9],
 }
 
 /// The loop's side of the service (implements [`Commands`]).
@@ -224,6 +237,9 @@ impl Commands for ServiceCommands {
                         }
                     }
                 }
+                ToLoop::NuScale(v) => {
+                    ctrl.set_nu_scale(*v, events);
+                }
                 ToLoop::Stop => stop = true,
             }
             // hand the message (and the replaced script buffers) back to be freed off the loop
@@ -241,6 +257,7 @@ impl Commands for ServiceCommands {
             script_time: t,
             script_done: done,
             teach: ctrl.teach_status(),
+            play: ctrl.play_status(),
             available: core::array::from_fn(|c| {
                 mode_from_code(c as u64).is_some_and(|m| ctrl.can_enter(m))
             }),
@@ -258,6 +275,7 @@ fn mode_from_code(c: u64) -> Option<Mode> {
         Mode::Script,
         Mode::Dmp,
         Mode::Teach,
+        Mode::Play,
     ]
     .into_iter()
     .find(|m| m.code() == c)
@@ -361,7 +379,7 @@ fn serve(
                             .unwrap_or(false) =>
                 {
                     eprintln!(
-                        "pbd-ctrl control service: mode {}: nothing to run (no [[script]], [dmp] path or [teach] skill)",
+                        "pbd-ctrl control service: mode {}: nothing to run (no [[script]], [dmp] path, [teach] skill or [play] skill)",
                         m.name()
                     );
                     resp.ok = 0;
@@ -411,6 +429,24 @@ fn serve(
                     }
                 }
             }
+            kind::NU_SCALE if last.play.is_none() => {
+                eprintln!("pbd-ctrl control service: nu-scale: no play mode ([play] skill)");
+                resp.ok = 0;
+                resp.error = 6;
+                None
+            }
+            kind::NU_SCALE if r.value.is_finite() && r.value > 0.0 && r.value <= NU_SCALE_MAX => {
+                Some(ToLoop::NuScale(r.value))
+            }
+            kind::NU_SCALE => {
+                eprintln!(
+                    "pbd-ctrl control service: nu-scale {}: must be in (0, {NU_SCALE_MAX}]",
+                    r.value
+                );
+                resp.ok = 0;
+                resp.error = 7;
+                None
+            }
             kind::STOP => Some(ToLoop::Stop),
             _ => {
                 resp.ok = 0;
@@ -449,6 +485,12 @@ fn serve(
             resp.teach_cycle = u64::from(t.cycle);
             resp.teach_phase = t.phase;
             resp.teach_nu = t.nu;
+        }
+        if let Some(p) = last.play {
+            resp.play_stage = p.stage as u64 + 1;
+            resp.play_phase = p.phase;
+            resp.play_nu = p.nu;
+            resp.play_nu_scale = p.nu_scale;
         }
         let _ = req.send_copy(resp);
     }
@@ -496,7 +538,7 @@ impl ControlResponse {
     /// JSON object.
     pub fn to_json(&self) -> String {
         format!(
-            "{{\"ok\":{},\"error\":{},\"mode\":{},\"safe_hold\":{},\"ticks\":{},\"seq\":{},\"sim_time\":{:.6},\"faults\":{},\"tracking_error\":{:.6},\"script_time\":{:.4},\"script_done\":{},\"teach_cycle\":{},\"teach_phase\":{:.6},\"teach_nu\":{:.4}}}",
+            "{{\"ok\":{},\"error\":{},\"mode\":{},\"safe_hold\":{},\"ticks\":{},\"seq\":{},\"sim_time\":{:.6},\"faults\":{},\"tracking_error\":{:.6},\"script_time\":{:.4},\"script_done\":{},\"teach_cycle\":{},\"teach_phase\":{:.6},\"teach_nu\":{:.4},\"play_stage\":\"{}\",\"play_phase\":{:.6},\"play_nu\":{:.4},\"play_nu_scale\":{:.4}}}",
             self.ok == 1,
             self.error,
             self.mode,
@@ -510,7 +552,13 @@ impl ControlResponse {
             self.script_done == 1,
             self.teach_cycle,
             self.teach_phase,
-            self.teach_nu
+            self.teach_nu,
+            ["none", "move", "settle", "skill", "done"]
+                .get(self.play_stage as usize)
+                .unwrap_or(&"none"),
+            self.play_phase,
+            self.play_nu,
+            self.play_nu_scale
         )
     }
 }

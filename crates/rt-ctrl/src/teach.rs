@@ -38,7 +38,7 @@ use std::time::{Duration, Instant};
 
 use nalgebra::Vector3;
 use pbd_dmp::{BimanualDmp, BimanualSystem, DmpState};
-use pbd_dualarm::{force_map, CoopPose, Data, Model, Pose, Vector12};
+use pbd_dualarm::{CoopPose, Data, Model, Pose, Vector12};
 use pbd_learn::refine::{
     phase_index, refined_skill, tangents, EstimatorSettings, NominalPath, Profiles,
     StiffnessEstimator,
@@ -141,7 +141,6 @@ pub struct Teach {
     v_prev: Vector12,
     handovers: u32,
     dropped: u64,
-    sensors: [usize; 2],
     to_worker: rtrb::Producer<ToWorker>,
     from_worker: rtrb::Consumer<Box<TeachDmp>>,
     reports: rtrb::Consumer<WorkerReport>,
@@ -194,14 +193,6 @@ impl Teach {
             StiffnessEstimator::new(est).map_err(|e| TeachError::Setup(e.to_string()))?,
             StiffnessEstimator::new(est).map_err(|e| TeachError::Setup(e.to_string()))?,
         ];
-        let sensors = [
-            model
-                .frame_index(&cfg.sensor_frames[0])
-                .map_err(|e| TeachError::Setup(e.to_string()))?,
-            model
-                .frame_index(&cfg.sensor_frames[1])
-                .map_err(|e| TeachError::Setup(e.to_string()))?,
-        ];
         let current = Box::new(TeachDmp {
             dmp: skill.dmp.clone(),
             tangents: t,
@@ -251,7 +242,6 @@ impl Teach {
             v_prev: Vector12::zeros(),
             handovers: 0,
             dropped: 0,
-            sensors,
             to_worker,
             from_worker,
             reports,
@@ -375,14 +365,13 @@ impl Teach {
         r
     }
 
-    /// After the control law: infers the push (eq. 17-18) for the next tick's `nu`, maps the
-    /// wrist wrenches (eq. 21-24), updates the stiffness estimate (eq. 25), records crossed
-    /// samples and turns. Returns `Some(cycle)` when the direction changed this tick.
+    /// After the control law: infers the push (eq. 17-18) for the next tick's `nu`, takes the
+    /// measured task wrench `f_e` (eq. 21-24), updates the stiffness estimate (eq. 25), records
+    /// crossed samples and turns. Returns `Some(cycle)` when the direction changed this tick.
     pub fn after_law(
         &mut self,
         data: &Data,
-        wrench_sensor: [&[f64; 6]; 2],
-        payload: [(f64, Vector3<f64>); 2],
+        f_e: &Vector12,
         reference: &CoopPose,
         dt: f64,
     ) -> Option<u32> {
@@ -441,27 +430,7 @@ impl Teach {
             }
             self.direction = d;
         }
-        // eq. 21-24: robot-on-environment wrenches at the TCPs, world axes
-        let mut f_tcp = Vector12::zeros();
-        let [a1, a2] = data.coop.arm_pose;
-        for arm in 0..2 {
-            let s = pbd_dualarm::frame_pose(data, self.sensors[arm]);
-            let ws = wrench_sensor[arm];
-            let f_s = s.q.rotate(&Vector3::new(ws[0], ws[1], ws[2]));
-            let m_s = s.q.rotate(&Vector3::new(ws[3], ws[4], ws[5]));
-            let tcp = if arm == 0 { a1 } else { a2 };
-            let (m, com) = payload[arm];
-            let g = Vector3::new(0.0, 0.0, -9.81 * m);
-            let r = tcp.q.rotate(&com);
-            let f = g - f_s;
-            let mom = r.cross(&g) - (m_s + (s.p - tcp.p).cross(&f_s));
-            f_tcp.fixed_rows_mut::<3>(6 * arm).copy_from(&f);
-            f_tcp.fixed_rows_mut::<3>(6 * arm + 3).copy_from(&mom);
-        }
-        let f_e = force_map(&a1, &a2, &f_tcp);
-        for i in 0..12 {
-            self.force[i] = f_e[i];
-        }
+        self.force.copy_from_slice(f_e.as_slice());
         let actual = data.coop.geometry.pose;
         if self.ticks.is_multiple_of(self.cfg.decimation.max(1)) {
             let sa = self.estimators[0].update(&actual.p_a, &Vector3::new(f_e[0], f_e[1], f_e[2]));

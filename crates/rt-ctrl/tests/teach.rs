@@ -5,84 +5,19 @@
 //! at the end carries the refinement slots. The loop thread allocates nothing on any of these
 //! ticks (counting allocator; the worker thread allocates freely).
 
-use nalgebra::{DVector, Vector3};
-use pbd_dualarm::{
-    arms_from_absolute_relative, bias_forces, cooperative_jacobians, crba, Data, Model, Vector12,
-};
+use nalgebra::Vector3;
+use pbd_dualarm::{arms_from_absolute_relative, Data, Model};
 use pbd_learn::refine::{phase_index, NominalPath};
 use pbd_rt_ctrl::config::Config;
 use pbd_rt_ctrl::controller::{Controller, Events, DEFAULT_URDF, WIRE_JOINTS};
 use pbd_rt_ctrl::logger::{EventKind, ReferenceSample};
-use pbd_rt_ctrl::wire::{PlantCommand, PlantState, LAYOUT_VERSION, N_JOINTS};
+use pbd_rt_ctrl::wire::PlantCommand;
 
 mod common;
-use common::{counted, Counting};
+use common::{counted, repo, Counting, MiniPlant, DT};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
-
-const DT: f64 = 5e-4;
-
-fn repo(path: &str) -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(path)
-}
-
-/// The robot (the controller's own model, with the plant's armature) integrated by
-/// semi-implicit Euler, pushed at both TCPs by pure forces `f_push` (left, right; world, env on
-/// robot), as an operator pushing the wrists.
-struct MiniPlant {
-    model: Model,
-    data: Data,
-    perm: Vec<usize>,
-    q: Vec<f64>,
-    qd: Vec<f64>,
-}
-
-impl MiniPlant {
-    fn state(&self, seq: u64) -> PlantState {
-        let mut st = PlantState {
-            seq,
-            layout_version: LAYOUT_VERSION,
-            sim_time: seq as f64 * DT,
-            gripper_state: [1, 1],
-            ..PlantState::default()
-        };
-        for i in 0..N_JOINTS {
-            st.q[i] = self.q[self.perm[i]];
-            st.qdot[i] = self.qd[self.perm[i]];
-        }
-        st
-    }
-
-    fn step(&mut self, cmd: &PlantCommand, f_push: &[Vector3<f64>; 2]) {
-        let n = self.model.nv();
-        cooperative_jacobians(&self.model, &mut self.data, &self.q).unwrap();
-        let mut f_tcp = Vector12::zeros();
-        f_tcp.fixed_rows_mut::<3>(0).copy_from(&f_push[0]);
-        f_tcp.fixed_rows_mut::<3>(6).copy_from(&f_push[1]);
-        let tau_ext: DVector<f64> =
-            self.data.coop.j_tcp.transpose() * DVector::from_column_slice(f_tcp.as_slice());
-        crba(&self.model, &mut self.data, &self.q).unwrap();
-        bias_forces(&self.model, &mut self.data, &self.q, &self.qd).unwrap();
-        let mut rhs = tau_ext - &self.data.bias;
-        for i in 0..N_JOINTS {
-            rhs[self.perm[i]] += cmd.tau[i];
-        }
-        let qdd = self
-            .data
-            .mass_matrix
-            .clone()
-            .cholesky()
-            .unwrap()
-            .solve(&rhs);
-        for j in 0..n {
-            self.qd[j] += DT * qdd[j];
-            self.q[j] += DT * self.qd[j];
-        }
-    }
-}
 
 #[test]
 fn push_forward_turn_blend_handover_and_save() {

@@ -35,7 +35,7 @@ pub struct PosturePath {
 
 impl PosturePath {
     /// The posture at phase `x` (linear between the samples, held beyond them) into `out`.
-    fn at(&self, x: f64, out: &mut [f64; N_JOINTS]) {
+    pub(super) fn at(&self, x: f64, out: &mut [f64; N_JOINTS]) {
         let n = self.phases.len();
         if n == 0 {
             return;
@@ -55,7 +55,9 @@ impl PosturePath {
 }
 
 /// A skill's posture path in wire order (empty when the skill has none).
-fn posture_path(ic: &pbd_learn::skill::InitialConfiguration) -> Result<PosturePath, String> {
+pub(super) fn posture_path(
+    ic: &pbd_learn::skill::InitialConfiguration,
+) -> Result<PosturePath, String> {
     if ic.posture.is_empty() {
         return Ok(PosturePath::default());
     }
@@ -108,6 +110,13 @@ pub fn reference_dmp(text: &str) -> Result<(BimanualDmp, Vec<GripperStep>, Postu
         ));
     }
     let skill = pbd_learn::Skill::from_json(text).map_err(|e| e.to_string())?;
+    let steps = gripper_steps(&skill)?;
+    let posture = posture_path(&skill.initial_configuration)?;
+    Ok((skill.dmp, steps, posture))
+}
+
+/// A skill's gripper events in the order the phase reaches them.
+pub(super) fn gripper_steps(skill: &pbd_learn::Skill) -> Result<Vec<GripperStep>, String> {
     let mut steps = skill
         .gripper
         .iter()
@@ -135,8 +144,31 @@ pub fn reference_dmp(text: &str) -> Result<(BimanualDmp, Vec<GripperStep>, Postu
         .collect::<Result<Vec<_>, String>>()?;
     // the phase decreases along the movement: events in the order they are reached
     steps.sort_by(|a, b| b.phase.total_cmp(&a.phase));
-    let posture = posture_path(&skill.initial_configuration)?;
-    Ok((skill.dmp, steps, posture))
+    Ok(steps)
+}
+
+/// Gives the gripper commands of `steps[*done..]` the phase `x` has passed, each once, into
+/// `cmd`; `true` when one of them opened a hand.
+pub(super) fn give_gripper_events(
+    steps: &[GripperStep],
+    done: &mut usize,
+    x: f64,
+    cmd: &mut [u64; 2],
+) -> bool {
+    let mut opened = false;
+    while let Some(g) = steps.get(*done) {
+        if x > g.phase {
+            break;
+        }
+        for (c, &hand) in cmd.iter_mut().zip(&g.hands) {
+            if hand {
+                *c = g.command;
+            }
+        }
+        opened |= g.command == crate::wire::GRIPPER_OPEN;
+        *done += 1;
+    }
+    opened
 }
 
 /// The reference of a DMP state: pose, velocity `|nu| / tau` times the scaled velocities
@@ -219,18 +251,12 @@ impl Player for Dmp {
         _: &mut Events,
     ) -> bool {
         if self.dmp.step(&mut self.state, robot.dt, self.nu).is_ok() {
-            // the skill's gripper commands, each once, when the phase passes it
-            while let Some(g) = self.gripper.get(self.gripper_done) {
-                if self.state.phase() > g.phase {
-                    break;
-                }
-                for (cmd, &hand) in robot.gripper_cmd.iter_mut().zip(&g.hands) {
-                    if hand {
-                        *cmd = g.command;
-                    }
-                }
-                self.gripper_done += 1;
-            }
+            give_gripper_events(
+                &self.gripper,
+                &mut self.gripper_done,
+                self.state.phase(),
+                &mut robot.gripper_cmd,
+            );
             self.target = dmp_state_reference(&self.state, &self.v_prev, robot.dt, self.first);
             // the redundancy follows the joint path the configuration search tracked
             self.posture.at(self.state.phase(), &mut robot.null_q);
@@ -239,6 +265,6 @@ impl Player for Dmp {
         }
         reference.phase = self.state.phase();
         reference.nu = self.nu;
-        robot.impedance(st, &self.target, None, reference)
+        robot.impedance(st, &self.target, None, None, reference)
     }
 }

@@ -3,7 +3,7 @@
 //! Nothing here allocates after [`Controller::new`] (`tests/no_alloc.rs`).
 //!
 //! Each mode is a small [`Player`] that owns its state (`simple.rs`: zero, hold, joint,
-//! cartesian; `script.rs`; `dmp.rs`; `teach.rs`); they share the [`Robot`] (model, workspace,
+//! cartesian; `script.rs`; `dmp.rs`; `teach.rs`; `play.rs`); they share the [`Robot`] (model, workspace,
 //! state, torques, grippers, payloads, the impedance law). The tick checks the state, then runs
 //! the safe hold or the active player, and saturates; switching players is an event.
 //!
@@ -20,13 +20,18 @@
 //! - `teach`: kinesthetic refinement ([`crate::teach`]): the skill of `[teach] skill` under
 //!   the per-arm teaching stiffness, its phase driven by the operator's push (eq. 17-18), the
 //!   path blended and re-encoded at every change of direction (eq. 19-20);
+//! - `play`: autonomous execution of the skill of `[play] skill` (section IV): a joint-space
+//!   move to its initial configuration, then the skill at its learned `nu(x)` times the
+//!   operator's `nu_scale`, with the stiffness adapted by eq. 33-34, the `W_a` schedule and
+//!   optional force feedback (`play.rs`);
 //! - `script`: the same law tracking the `[[script]]` reference (per-arm TCP targets joined
 //!   by minimum-jerk segments, mapped to the absolute/relative pose of eq. 1-4 with exact task
 //!   velocity and acceleration), gripper and payload switches at segment starts.
 //!
 //! Payloads: while a gripper is closed its configured mass is compensated at its centre of
-//! mass (`-J_i^T [m g; r x m g]`). The measured wrist wrenches are not fed back (`F_e = 0`,
-//! `K_f = 0`): pure impedance. The model carries the plant's joint armature.
+//! mass (`-J_i^T [m g; r x m g]`). The measured wrist wrenches are fed back only in play mode
+//! on the axes given a force gain (`[play] force_gain`); everywhere else `F_e = 0`, `K_f = 0`:
+//! pure impedance. The model carries the plant's joint armature.
 //!
 //! Watchdog ([`Watchdog`]): a state with a wrong `seq` (not last + 1), a wrong layout version,
 //! NaN/inf or out-of-range `q`/`qdot`, or plant silence beyond `timeout_ticks` puts the
@@ -46,12 +51,14 @@ use crate::logger::{EventKind, ReferenceSample};
 use crate::wire::{mode, PlantCommand, PlantState, LAYOUT_VERSION, N_JOINTS};
 
 mod dmp;
+mod play;
 mod robot;
 mod script;
 mod simple;
 mod teach;
 
 pub use dmp::{dmp_state_reference, reference_dmp, GripperStep, PosturePath};
+pub use play::{PlaySkill, PlayStatus, Stage as PlayStage};
 pub use robot::{DampingSchedule, Robot};
 pub use script::ScriptBuffers;
 
@@ -113,6 +120,14 @@ pub enum ControllerError {
     /// Teach mode could not be set up.
     #[error(transparent)]
     Teach(#[from] crate::teach::TeachError),
+    /// The skill of play mode.
+    #[error("play skill {path}: {detail}")]
+    Play {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        detail: String,
+    },
 }
 
 /// Up to 8 events of one tick, without allocation.
@@ -214,7 +229,7 @@ impl Watchdog {
     }
 }
 
-/// The players, one per mode; `dmp` and `teach` exist when configured.
+/// The players, one per mode; `dmp`, `teach` and `play` exist when configured.
 struct Players {
     zero: simple::Zero,
     hold: simple::Hold,
@@ -223,6 +238,7 @@ struct Players {
     script: script::Script,
     dmp: Option<dmp::Dmp>,
     teach: Option<teach::TeachPlayer>,
+    play: Option<play::Play>,
 }
 
 /// The controller: the robot, the players, the watchdog and safe hold.
@@ -241,6 +257,9 @@ pub struct Controller {
     /// Torques were saturated on the last tick (joint count).
     pub saturated: usize,
     started: bool,
+    /// What setting up noticed but accepted (e.g. a play skill without refinement data), for
+    /// the caller to report.
+    pub warnings: Vec<String>,
 }
 
 impl Controller {
@@ -308,6 +327,35 @@ impl Controller {
             let t = crate::teach::Teach::new(&cfg.teach, &model, !cfg.looping.paced)?;
             Some(teach::TeachPlayer::new(t, teach_gains, schedule))
         };
+        let mut warnings = Vec::new();
+        let play = if cfg.play.skill.is_empty() {
+            None
+        } else {
+            let err = |detail: String| ControllerError::Play {
+                path: cfg.play.skill.clone(),
+                detail,
+            };
+            let text = std::fs::read_to_string(&cfg.play.skill).map_err(|e| err(e.to_string()))?;
+            let (skill, w) = play::PlaySkill::from_json(&text).map_err(err)?;
+            warnings.extend(
+                w.into_iter()
+                    .map(|w| format!("play skill {}: {w}", cfg.play.skill)),
+            );
+            Some(play::Play::new(
+                skill,
+                &cfg.play,
+                &model,
+                cfg.gains.joint_kp,
+                cfg.gains.joint_kd,
+                cfg.gains.k_null,
+                schedule,
+            ))
+        };
+        let sensors = [0, 1].map(|arm| model.frame_index(&cfg.payload.sensor_frames[arm]));
+        let sensors = match sensors {
+            [Ok(l), Ok(r)] => [l, r],
+            [Err(e), _] | [_, Err(e)] => return Err(ControllerError::Model(e)),
+        };
         let mut home = [0.0; N_JOINTS];
         home.copy_from_slice(&cfg.gains.home);
         let p = &cfg.payload;
@@ -322,6 +370,7 @@ impl Controller {
             cfg.gains.k_posture,
             [p.left_mass, p.right_mass],
             [Vector3::from(p.left_com), Vector3::from(p.right_com)],
+            sensors,
         );
         Ok(Controller {
             robot,
@@ -338,6 +387,7 @@ impl Controller {
                 script: script::Script::new(cfg.script.clone()),
                 dmp,
                 teach,
+                play,
             },
             mode: cfg.mode,
             safe_hold: false,
@@ -355,6 +405,7 @@ impl Controller {
             },
             saturated: 0,
             started: false,
+            warnings,
         })
     }
 
@@ -379,6 +430,7 @@ impl Controller {
             Mode::Script => !self.players.script.is_empty(),
             Mode::Dmp => self.players.dmp.is_some(),
             Mode::Teach => self.players.teach.is_some(),
+            Mode::Play => self.players.play.is_some(),
             _ => true,
         }
     }
@@ -442,6 +494,25 @@ impl Controller {
         self.players.teach.as_ref().map(|t| t.teach.status())
     }
 
+    /// Play-mode progress, if play mode is set up.
+    pub fn play_status(&self) -> Option<PlayStatus> {
+        self.players.play.as_ref().map(|p| p.status())
+    }
+
+    /// Sets play mode's operator speed scale (an event); `false` without play mode or outside
+    /// (0, `NU_SCALE_MAX`].
+    pub fn set_nu_scale(&mut self, s: f64, events: &mut Events) -> bool {
+        let ok = self
+            .players
+            .play
+            .as_mut()
+            .is_some_and(|p| p.set_nu_scale(s));
+        if ok {
+            events.push(EventKind::NuScale, s);
+        }
+        ok
+    }
+
     /// The plant has been silent for `ticks` periods beyond the watchdog limit: safe hold.
     pub fn plant_silent(&mut self, ticks: u64, events: &mut Events) {
         events.push(EventKind::PlantTimeout, ticks as f64);
@@ -470,6 +541,10 @@ impl Controller {
                 None => &mut p.hold,
             },
             Mode::Teach => match p.teach.as_mut() {
+                Some(t) => t,
+                None => &mut p.hold,
+            },
+            Mode::Play => match p.play.as_mut() {
                 Some(t) => t,
                 None => &mut p.hold,
             },
@@ -535,6 +610,9 @@ impl Controller {
         reference.tracking_error = 0.0;
         reference.phase = 0.0;
         reference.nu = 0.0;
+        reference.f_measured = [0.0; 12];
+        reference.f_desired = [0.0; 12];
+        reference.sigma = [0.0; 6];
         let ok = if self.safe_hold || !self.have_good_q {
             self.safe_hold_torques(st);
             cmd.mode = mode::HOLD;

@@ -4,8 +4,8 @@
 
 use nalgebra::{Vector3, Vector6};
 use pbd_dualarm::{
-    control_law, cooperative_jacobians, gravity_torques, ControlGains, ControlInput, Damping, Data,
-    Model, Reference, Vector12,
+    control_law, cooperative_jacobians, force_map, frame_pose, gravity_torques, ControlGains,
+    ControlInput, Damping, Data, Model, Reference, Vector12,
 };
 
 use crate::logger::ReferenceSample;
@@ -71,6 +71,8 @@ pub struct Robot {
     pub gripper_cmd: [u64; 2],
     pub payload_mass: [f64; 2],
     pub payload_com: [Vector3<f64>; 2],
+    /// Model frames of the wrist F/T sensors (left, right).
+    pub sensors: [usize; 2],
     /// Commanded torques (wire order), before saturation.
     pub tau: [f64; N_JOINTS],
     // state and scratch in model order
@@ -93,6 +95,7 @@ impl Robot {
         k_posture: f64,
         payload_mass: [f64; 2],
         payload_com: [Vector3<f64>; 2],
+        sensors: [usize; 2],
     ) -> Self {
         let n = model.nv();
         Robot {
@@ -109,6 +112,7 @@ impl Robot {
             gripper_cmd: [0; 2],
             payload_mass,
             payload_com,
+            sensors,
             tau: [0.0; N_JOINTS],
             q: vec![0.0; n],
             qd: vec![0.0; n],
@@ -166,6 +170,35 @@ impl Robot {
         }
     }
 
+    /// The measured absolute and relative wrench the robot exerts on the environment,
+    /// `[F_a, M_a, F_r, M_r]` (eq. 21-24): each wrist sensor's reading (in its frame) turned
+    /// into the hand's wrench at its TCP in world axes, the weight of a closed gripper's
+    /// payload removed, mapped by `force_map`. Needs the kinematics of the loaded state.
+    pub fn environment_wrench(&self, st: &PlantState) -> Vector12 {
+        let mut f_tcp = Vector12::zeros();
+        let [a1, a2] = self.data.coop.arm_pose;
+        let readings = [&st.wrench_left, &st.wrench_right];
+        for arm in 0..2 {
+            let s = frame_pose(&self.data, self.sensors[arm]);
+            let ws = readings[arm];
+            let f_s = s.q.rotate(&Vector3::new(ws[0], ws[1], ws[2]));
+            let m_s = s.q.rotate(&Vector3::new(ws[3], ws[4], ws[5]));
+            let tcp = if arm == 0 { a1 } else { a2 };
+            let m = if st.gripper_state[arm] == GRIPPER_CLOSED {
+                self.payload_mass[arm]
+            } else {
+                0.0
+            };
+            let g = Vector3::new(0.0, 0.0, -9.81 * m);
+            let r = tcp.q.rotate(&self.payload_com[arm]);
+            let f = g - f_s;
+            let mom = r.cross(&g) - (m_s + (s.p - tcp.p).cross(&f_s));
+            f_tcp.fixed_rows_mut::<3>(6 * arm).copy_from(&f);
+            f_tcp.fixed_rows_mut::<3>(6 * arm + 3).copy_from(&mom);
+        }
+        force_map(&a1, &a2, &f_tcp)
+    }
+
     /// Gravity (and payload) compensation at `q` plus joint damping: hold and safe hold.
     pub fn hold(&mut self, q: &[f64; N_JOINTS], qdot: &[f64; N_JOINTS], gripper: [u64; 2]) {
         self.load_state(q, qdot);
@@ -177,14 +210,16 @@ impl Robot {
 
     /// The bi-manual impedance law (eq. 28-32) tracking `target` with `gains` and their
     /// damping schedule (the robot's own when `None`), the null space pulled towards `null_q`;
-    /// payload compensation; fills the Cartesian part of `reference` (reference arm positions,
-    /// the nominal cooperative pose, stiffness, `W_a`, tracking error). `false` when the law
+    /// `forces` = (`F_d`, `F_e`) of eq. 29 (zero when `None`: pure impedance); payload
+    /// compensation; fills the Cartesian part of `reference` (reference arm positions, the
+    /// nominal cooperative pose, stiffness, `W_a`, tracking error). `false` when the law
     /// rejected its input.
     pub fn impedance(
         &mut self,
         st: &PlantState,
         target: &Reference,
         gains: Option<(&mut ControlGains, &mut DampingSchedule)>,
+        forces: Option<(&Vector12, &Vector12)>,
         reference: &mut ReferenceSample,
     ) -> bool {
         for i in 0..N_JOINTS {
@@ -195,12 +230,13 @@ impl Robot {
             None => (&mut self.gains, &mut self.damping),
         };
         schedule.before(gains);
+        let (f_desired, f_measured) = forces.unwrap_or((&self.zero12, &self.zero12));
         let input = ControlInput {
             q: &self.q,
             qd: &self.qd,
             reference: target,
-            f_desired: &self.zero12,
-            f_measured: &self.zero12,
+            f_desired,
+            f_measured,
             qd0: &self.qd0,
         };
         if control_law(&self.model, &mut self.data, gains, &input).is_err() {

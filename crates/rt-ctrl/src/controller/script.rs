@@ -262,6 +262,6 @@ impl Player for Script {
         reference.phase = t;
         reference.nu = 1.0;
         self.time += robot.dt;
-        robot.impedance(st, &target, None, reference)
+        robot.impedance(st, &target, None, None, reference)
     }
 }

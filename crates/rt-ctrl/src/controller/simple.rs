@@ -119,6 +119,6 @@ impl Player for Cartesian {
         reference: &mut ReferenceSample,
         _: &mut Events,
     ) -> bool {
-        robot.impedance(st, &self.target, None, reference)
+        robot.impedance(st, &self.target, None, None, reference)
     }
 }

@@ -8,7 +8,7 @@ use super::robot::{DampingSchedule, Robot};
 use super::{Events, Player};
 use crate::logger::{EventKind, ReferenceSample};
 use crate::teach::{Teach, WorkerReport};
-use crate::wire::{PlantState, GRIPPER_CLOSED};
+use crate::wire::PlantState;
 
 /// The teach player: teach mode's state and its gains.
 pub struct TeachPlayer {
@@ -65,26 +65,14 @@ impl Player for TeachPlayer {
             st,
             &target,
             Some((&mut self.gains, &mut self.damping)),
+            None,
             reference,
         ) {
             return false;
         }
         // after the law: the push, the wrenches, the recording (see crate::teach)
-        let payload = [0, 1].map(|arm| {
-            let m = if st.gripper_state[arm] == GRIPPER_CLOSED {
-                robot.payload_mass[arm]
-            } else {
-                0.0
-            };
-            (m, robot.payload_com[arm])
-        });
-        if let Some(cycle) = teach.after_law(
-            &robot.data,
-            [&st.wrench_left, &st.wrench_right],
-            payload,
-            &target.pose,
-            robot.dt,
-        ) {
+        let f_e = robot.environment_wrench(st);
+        if let Some(cycle) = teach.after_law(&robot.data, &f_e, &target.pose, robot.dt) {
             events.push(EventKind::TeachTurn, cycle as f64);
         }
         let w = &robot.data.control.wrench;

@@ -1,8 +1,15 @@
 //! A counting allocator for the no-allocation tests: counts the calling thread's allocations
-//! while `counted` runs (each test binary declares it as its `#[global_allocator]`).
+//! while `counted` runs (each test binary declares it as its `#[global_allocator]`), and a
+//! minimal plant around the controller's own dynamics.
+
+#![allow(dead_code)] // each test binary uses part of it
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+
+use nalgebra::{DVector, Vector3};
+use pbd_dualarm::{bias_forces, cooperative_jacobians, crba, Data, Model, Vector12};
+use pbd_rt_ctrl::wire::{PlantCommand, PlantState, LAYOUT_VERSION, N_JOINTS};
 
 pub struct Counting;
 
@@ -45,4 +52,69 @@ pub fn counted<R>(f: impl FnOnce() -> R) -> (R, usize) {
     let r = f();
     COUNT.with(|c| c.set(false));
     (r, ALLOCS.with(|a| a.get()))
+}
+
+/// Tick of the test plants [s].
+pub const DT: f64 = 5e-4;
+
+/// A path in the repository.
+pub fn repo(path: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path)
+}
+
+/// The robot (the controller's own model, with the plant's armature) integrated by
+/// semi-implicit Euler, pushed at both TCPs by pure forces `f_push` (left, right; world, env on
+/// robot), as an operator pushing the wrists.
+pub struct MiniPlant {
+    pub model: Model,
+    pub data: Data,
+    pub perm: Vec<usize>,
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+}
+
+impl MiniPlant {
+    pub fn state(&self, seq: u64) -> PlantState {
+        let mut st = PlantState {
+            seq,
+            layout_version: LAYOUT_VERSION,
+            sim_time: seq as f64 * DT,
+            gripper_state: [1, 1],
+            ..PlantState::default()
+        };
+        for i in 0..N_JOINTS {
+            st.q[i] = self.q[self.perm[i]];
+            st.qdot[i] = self.qd[self.perm[i]];
+        }
+        st
+    }
+
+    pub fn step(&mut self, cmd: &PlantCommand, f_push: &[Vector3<f64>; 2]) {
+        let n = self.model.nv();
+        cooperative_jacobians(&self.model, &mut self.data, &self.q).unwrap();
+        let mut f_tcp = Vector12::zeros();
+        f_tcp.fixed_rows_mut::<3>(0).copy_from(&f_push[0]);
+        f_tcp.fixed_rows_mut::<3>(6).copy_from(&f_push[1]);
+        let tau_ext: DVector<f64> =
+            self.data.coop.j_tcp.transpose() * DVector::from_column_slice(f_tcp.as_slice());
+        crba(&self.model, &mut self.data, &self.q).unwrap();
+        bias_forces(&self.model, &mut self.data, &self.q, &self.qd).unwrap();
+        let mut rhs = tau_ext - &self.data.bias;
+        for i in 0..N_JOINTS {
+            rhs[self.perm[i]] += cmd.tau[i];
+        }
+        let qdd = self
+            .data
+            .mass_matrix
+            .clone()
+            .cholesky()
+            .unwrap()
+            .solve(&rhs);
+        for j in 0..n {
+            self.qd[j] += DT * qdd[j];
+            self.q[j] += DT * self.qd[j];
+        }
+    }
 }

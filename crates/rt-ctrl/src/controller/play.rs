@@ -1,0 +1,449 @@
+//! Mode `play`: autonomous execution of a skill (paper section IV). From wherever the robot
+//! stands it moves in joint space (minimum jerk, bounded peak speed) to the skill's initial
+//! configuration, settles, then plays the skill's SS-DMP through the bi-manual impedance law
+//! (eq. 28-32) at the learned speed `nu(x)` (eq. 16) times the operator's `nu_scale`, with
+//! - the positional stiffness adapted along the phase from the learned environment stiffness,
+//!   `K = max(kappa - Sigma(x), floor)` per axis of the absolute and relative task (eq. 33-34);
+//! - the absolute-task weight `W_a(x)` of the skill's schedule (`refinement.w_a`, eq. 28-32);
+//! - optional force feedback `K_f (F_d(x) - F_e)` per axis with the learned force profile as
+//!   `F_d` (eq. 29; off by default);
+//! - the skill's gripper events and its posture path in the null space (as mode `dmp`).
+//!
+//! At the end of the phase it holds the skill's final pose. A skill without refinement data
+//! plays at `nu = 1` with `K = kappa` and `W_a = I` (a warning at load).
+
+use nalgebra::Vector6;
+use pbd_dmp::{BimanualDmp, BimanualSystem, DmpState, PhaseSignal};
+use pbd_dualarm::{adapted_stiffness_matrix, ControlGains, Matrix12, Model, Reference, Vector12};
+use pbd_learn::Skill;
+
+use super::dmp::{
+    dmp_state_reference, give_gripper_events, gripper_steps, posture_path, GripperStep, PosturePath,
+};
+use super::robot::{DampingSchedule, Robot};
+use super::simple::Joint;
+use super::{Events, Player, WIRE_JOINTS};
+use crate::config::{PlayConfig, NU_SCALE_MAX};
+use crate::logger::{EventKind, ReferenceSample};
+use crate::wire::{PlantState, N_JOINTS};
+
+/// A skill as play mode needs it (loaded and checked off the loop).
+pub struct PlaySkill {
+    dmp: BimanualDmp,
+    gripper: Vec<GripperStep>,
+    posture: PosturePath,
+    /// The skill's initial configuration, wire order.
+    start_q: [f64; N_JOINTS],
+    nu: Option<PhaseSignal>,
+    stiffness: Option<PhaseSignal>,
+    force: Option<PhaseSignal>,
+    w_a: Option<PhaseSignal>,
+}
+
+impl PlaySkill {
+    /// Reads a skill file's text; `Err` names what is wrong (a skill for another robot: the
+    /// joints that differ). Also returns warnings (missing refinement data).
+    pub fn from_json(text: &str) -> Result<(PlaySkill, Vec<String>), String> {
+        let skill = Skill::from_json(text).map_err(|e| e.to_string())?;
+        let ic = &skill.initial_configuration;
+        let missing: Vec<&str> = WIRE_JOINTS
+            .iter()
+            .copied()
+            .filter(|w| !ic.joint_names.iter().any(|n| n == w))
+            .collect();
+        let extra: Vec<&str> = ic
+            .joint_names
+            .iter()
+            .map(String::as_str)
+            .filter(|n| !WIRE_JOINTS.contains(n))
+            .collect();
+        if !missing.is_empty() || !extra.is_empty() {
+            return Err(format!(
+                "the skill is for another robot ({}): joints {missing:?} missing, {extra:?} unknown to this robot",
+                skill.provenance.robot
+            ));
+        }
+        if ic.q.len() != ic.joint_names.len() || ic.q.iter().any(|v| !v.is_finite()) {
+            return Err("initial_configuration.q: wrong length or not finite".into());
+        }
+        let start_q: [f64; N_JOINTS] = std::array::from_fn(|i| {
+            let k = ic.joint_names.iter().position(|n| n == WIRE_JOINTS[i]);
+            k.map_or(0.0, |k| ic.q[k])
+        });
+        let r = &skill.refinement;
+        for (name, signal, dim) in [
+            ("nu", &r.nu, 1),
+            ("stiffness", &r.stiffness, 6),
+            ("force", &r.force, 12),
+            ("w_a", &r.w_a, 6),
+        ] {
+            if let Some(s) = signal {
+                if s.dim() != dim {
+                    return Err(format!(
+                        "refinement.{name}: {} dimensions, expected {dim}",
+                        s.dim()
+                    ));
+                }
+            }
+        }
+        let mut warnings = Vec::new();
+        let absent: Vec<&str> = [
+            ("nu", r.nu.is_none()),
+            ("stiffness", r.stiffness.is_none()),
+            ("w_a", r.w_a.is_none()),
+        ]
+        .iter()
+        .filter(|(_, a)| *a)
+        .map(|(n, _)| *n)
+        .collect();
+        if !absent.is_empty() {
+            warnings.push(format!(
+                "the skill has no refinement.{} (not refined by teaching?): played with {}",
+                absent.join(", refinement."),
+                [
+                    r.nu.is_none().then_some("nu = 1"),
+                    r.stiffness.is_none().then_some("K = kappa"),
+                    r.w_a.is_none().then_some("W_a = I"),
+                ]
+                .into_iter()
+                .flatten()
+                .collect::<Vec<_>>()
+                .join(", ")
+            ));
+        }
+        Ok((
+            PlaySkill {
+                gripper: gripper_steps(&skill)?,
+                posture: posture_path(ic)?,
+                start_q,
+                nu: r.nu.clone(),
+                stiffness: r.stiffness.clone(),
+                force: r.force.clone(),
+                w_a: r.w_a.clone(),
+                dmp: skill.dmp,
+            },
+            warnings,
+        ))
+    }
+}
+
+/// Where the player is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Stage {
+    /// Joint-space move to the initial configuration.
+    #[default]
+    Move,
+    /// Holding the initial configuration before the skill starts.
+    Settle,
+    /// Playing the skill.
+    Skill,
+    /// The phase reached its end: holding the final pose.
+    Done,
+}
+
+impl Stage {
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Move => "move",
+            Stage::Settle => "settle",
+            Stage::Skill => "skill",
+            Stage::Done => "done",
+        }
+    }
+}
+
+/// Play-mode progress (for the status and the run summary); times are simulation times [s],
+/// `NaN` until reached.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlayStatus {
+    pub stage: Stage,
+    pub phase: f64,
+    pub nu: f64,
+    pub nu_scale: f64,
+    /// Duration of the move to the initial configuration [s].
+    pub move_s: f64,
+    pub skill_start: f64,
+    /// First gripper opening of the skill (the release).
+    pub release: f64,
+    pub skill_end: f64,
+}
+
+/// The play player.
+pub struct Play {
+    skill: PlaySkill,
+    cfg: PlayConfig,
+    stage: Stage,
+    mover: Joint,
+    stage_ticks: u64,
+    state: DmpState<BimanualSystem>,
+    v_prev: Vector12,
+    first: bool,
+    target: Reference,
+    gripper_done: usize,
+    gains: ControlGains,
+    damping: DampingSchedule,
+    /// Positional stiffness diagonal the damping was last designed for.
+    k_designed: [f64; 6],
+    nu: f64,
+    nu_scale: f64,
+    /// Evaluation buffers of the phase signals (no allocation on the tick).
+    scratch: Vec<f64>,
+    sigma: [f64; 6],
+    f_desired: Vector12,
+    f_fed_desired: Vector12,
+    f_fed_measured: Vector12,
+    status: PlayStatus,
+}
+
+impl Play {
+    /// Off the loop: the skill, the configuration, the law's gains (`k_null`, damping ratio).
+    pub fn new(
+        skill: PlaySkill,
+        cfg: &PlayConfig,
+        model: &Model,
+        joint_kp: f64,
+        joint_kd: f64,
+        k_null: f64,
+        damping: DampingSchedule,
+    ) -> Play {
+        let mut gains = ControlGains::diagonal(model, cfg.kappa, cfg.k_rot, k_null);
+        gains.k_f = Matrix12::zeros();
+        for (i, g) in cfg.force_gain.iter().enumerate() {
+            if *g > 0.0 {
+                gains.k_f[(i, i)] = 1.0 + g;
+            }
+        }
+        let n_basis = [&skill.nu, &skill.stiffness, &skill.force, &skill.w_a]
+            .iter()
+            .filter_map(|s| s.as_ref().map(PhaseSignal::n_basis))
+            .max()
+            .unwrap_or(0);
+        let state = skill.dmp.start_state();
+        let start_q = skill.start_q;
+        Play {
+            skill,
+            cfg: cfg.clone(),
+            stage: Stage::Move,
+            mover: Joint::new(joint_kp, joint_kd, cfg.move_min_s, start_q),
+            stage_ticks: 0,
+            state,
+            v_prev: Vector12::zeros(),
+            first: true,
+            target: Reference::at_rest(Default::default()),
+            gripper_done: 0,
+            gains,
+            damping,
+            k_designed: [0.0; 6],
+            nu: 0.0,
+            nu_scale: cfg.nu_scale,
+            scratch: vec![0.0; n_basis],
+            sigma: [0.0; 6],
+            f_desired: Vector12::zeros(),
+            f_fed_desired: Vector12::zeros(),
+            f_fed_measured: Vector12::zeros(),
+            status: PlayStatus {
+                stage: Stage::Move,
+                phase: 1.0,
+                nu: 0.0,
+                nu_scale: cfg.nu_scale,
+                move_s: f64::NAN,
+                skill_start: f64::NAN,
+                release: f64::NAN,
+                skill_end: f64::NAN,
+            },
+        }
+    }
+
+    pub fn status(&self) -> PlayStatus {
+        self.status
+    }
+
+    /// Sets the operator's speed scale; `false` (unchanged) outside (0, NU_SCALE_MAX].
+    pub fn set_nu_scale(&mut self, s: f64) -> bool {
+        if !(s.is_finite() && s > 0.0 && s <= NU_SCALE_MAX) {
+            return false;
+        }
+        self.nu_scale = s;
+        self.status.nu_scale = s;
+        true
+    }
+
+    fn set_stage(&mut self, stage: Stage) {
+        self.stage = stage;
+        self.stage_ticks = 0;
+        self.status.stage = stage;
+    }
+
+    /// `signal(x)` into `out` (its first `out.len()` dimensions); `false` without a signal.
+    fn eval(signal: &Option<PhaseSignal>, x: f64, scratch: &mut [f64], out: &mut [f64]) -> bool {
+        match signal {
+            Some(s) => s.eval_into(x, &mut scratch[..s.n_basis()], out).is_ok(),
+            None => false,
+        }
+    }
+
+    /// The phase-dependent parts of the law at phase `x`: `nu`, `K` (eq. 33-34), `W_a`, `F_d`.
+    fn schedule(&mut self, x: f64) {
+        let cfg = &self.cfg;
+        let mut v = [0.0; 12];
+        self.nu =
+            if cfg.learned_speed && Self::eval(&self.skill.nu, x, &mut self.scratch, &mut v[..1]) {
+                v[0].clamp(cfg.nu_min, cfg.nu_max)
+            } else {
+                1.0
+            } * self.nu_scale;
+        if cfg.adapt_stiffness
+            && Self::eval(&self.skill.stiffness, x, &mut self.scratch, &mut v[..6])
+        {
+            // a fit may dip below zero between samples: no negative environment stiffness
+            for (s, val) in self.sigma.iter_mut().zip(&v[..6]) {
+                *s = val.max(0.0);
+            }
+        } else {
+            self.sigma = [0.0; 6];
+        }
+        let sa = [self.sigma[0], self.sigma[1], self.sigma[2]];
+        let sr = [self.sigma[3], self.sigma[4], self.sigma[5]];
+        // inputs are checked at load and by the configuration: this cannot fail
+        if let Ok(k) =
+            adapted_stiffness_matrix(cfg.kappa, &sa, &sr, cfg.floor, cfg.k_rot, cfg.k_rot)
+        {
+            self.gains.k = k;
+        }
+        // the damping follows a stiffness change of more than 10 % at once
+        let changed = (0..6).any(|i| {
+            let k = self.gains.k[(6 * (i / 3) + i % 3, 6 * (i / 3) + i % 3)];
+            (k - self.k_designed[i]).abs() > 0.1 * self.k_designed[i]
+        });
+        if changed {
+            self.damping.refresh();
+            for i in 0..6 {
+                self.k_designed[i] = self.gains.k[(6 * (i / 3) + i % 3, 6 * (i / 3) + i % 3)];
+            }
+        }
+        let mut w = Vector6::repeat(1.0);
+        if cfg.w_a_schedule && Self::eval(&self.skill.w_a, x, &mut self.scratch, &mut v[..6]) {
+            for i in 0..6 {
+                w[i] = v[i].clamp(0.0, 1.0);
+            }
+        }
+        self.gains.w_a = w;
+        if Self::eval(&self.skill.force, x, &mut self.scratch, &mut v) {
+            self.f_desired.copy_from_slice(&v);
+        } else {
+            self.f_desired = Vector12::zeros();
+        }
+    }
+
+    fn cartesian(
+        &mut self,
+        robot: &mut Robot,
+        st: &PlantState,
+        reference: &mut ReferenceSample,
+    ) -> bool {
+        let f_e = robot.environment_wrench(st);
+        let mut fed = false;
+        for i in 0..12 {
+            let on = self.gains.k_f[(i, i)] != 0.0;
+            fed |= on;
+            self.f_fed_desired[i] = if on { self.f_desired[i] } else { 0.0 };
+            self.f_fed_measured[i] = if on { f_e[i] } else { 0.0 };
+        }
+        let forces = fed.then_some((&self.f_fed_desired, &self.f_fed_measured));
+        let ok = robot.impedance(
+            st,
+            &self.target,
+            Some((&mut self.gains, &mut self.damping)),
+            forces,
+            reference,
+        );
+        reference.f_measured.copy_from_slice(f_e.as_slice());
+        reference
+            .f_desired
+            .copy_from_slice(self.f_desired.as_slice());
+        reference.sigma = self.sigma;
+        ok
+    }
+}
+
+impl Player for Play {
+    /// The first entry starts the move to the initial configuration; a re-entry (after a safe
+    /// hold or a mode switch) moves again if the skill had not started, else continues from
+    /// the current phase.
+    fn enter(&mut self, robot: &mut Robot, st: &PlantState) {
+        match self.stage {
+            Stage::Move | Stage::Settle => {
+                let span = (0..N_JOINTS)
+                    .map(|i| (self.skill.start_q[i] - st.q[i]).abs())
+                    .fold(0.0, f64::max);
+                // a minimum-jerk move peaks at 15/8 of its mean speed
+                self.mover.move_time =
+                    (1.875 * span / self.cfg.move_speed).max(self.cfg.move_min_s);
+                self.mover.enter(robot, st);
+                self.status.move_s = self.mover.move_time;
+                self.set_stage(Stage::Move);
+            }
+            Stage::Skill | Stage::Done => self.first = true,
+        }
+    }
+
+    fn tick(
+        &mut self,
+        robot: &mut Robot,
+        st: &PlantState,
+        reference: &mut ReferenceSample,
+        events: &mut Events,
+    ) -> bool {
+        let dt = robot.dt;
+        match self.stage {
+            Stage::Move | Stage::Settle => {
+                let ok = self.mover.tick(robot, st, reference, events);
+                self.stage_ticks += 1;
+                let t = self.stage_ticks as f64 * dt;
+                if self.stage == Stage::Move && t >= self.mover.move_time {
+                    self.set_stage(Stage::Settle);
+                } else if self.stage == Stage::Settle && t >= self.cfg.settle_s {
+                    self.set_stage(Stage::Skill);
+                    self.first = true;
+                    self.status.skill_start = st.sim_time;
+                    events.push_kind(EventKind::PlayStarted, self.status.move_s);
+                }
+                reference.phase = 1.0;
+                ok
+            }
+            Stage::Skill | Stage::Done => {
+                let x = self.state.phase();
+                self.schedule(x);
+                if self.skill.dmp.step(&mut self.state, dt, self.nu).is_ok() {
+                    let opened = give_gripper_events(
+                        &self.skill.gripper,
+                        &mut self.gripper_done,
+                        self.state.phase(),
+                        &mut robot.gripper_cmd,
+                    );
+                    if opened && self.status.release.is_nan() {
+                        self.status.release = st.sim_time;
+                    }
+                    self.target = dmp_state_reference(&self.state, &self.v_prev, dt, self.first);
+                    self.skill.posture.at(self.state.phase(), &mut robot.null_q);
+                    self.v_prev = self.target.velocity;
+                    self.first = false;
+                }
+                if self.stage == Stage::Skill && self.state.phase() <= self.skill.dmp.final_phase()
+                {
+                    self.set_stage(Stage::Done);
+                    self.status.skill_end = st.sim_time;
+                    events.push_kind(
+                        EventKind::PlayFinished,
+                        st.sim_time - self.status.skill_start,
+                    );
+                }
+                self.status.phase = self.state.phase();
+                self.status.nu = self.nu;
+                reference.phase = self.state.phase();
+                reference.nu = self.nu;
+                self.cartesian(robot, st, reference)
+            }
+        }
+    }
+}

@@ -1,0 +1,260 @@
+//! Play mode around the Rust dynamics (no plant process): from a posture away from the skill's
+//! initial configuration the robot moves there (joint space, bounded speed), then plays the
+//! skill with its learned `nu(x)` times the operator's `nu_scale`, the stiffness of eq. 33-34
+//! from the learned environment stiffness and the `W_a` schedule, allocation-free. A skill
+//! without refinement data plays with `nu = 1`, `K = kappa`, `W_a = I` and a warning; a skill
+//! for another robot is refused with the joints named.
+
+use pbd_dmp::PhaseSignal;
+use pbd_dualarm::{Data, Model};
+use pbd_learn::Skill;
+use pbd_rt_ctrl::config::Config;
+use pbd_rt_ctrl::controller::{Controller, ControllerError, Events, DEFAULT_URDF, WIRE_JOINTS};
+use pbd_rt_ctrl::logger::{EventKind, ReferenceSample};
+use pbd_rt_ctrl::wire::{PlantCommand, N_JOINTS};
+
+mod common;
+use common::{counted, repo, Counting, MiniPlant, DT};
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn model() -> Model {
+    Model::from_urdf_str(DEFAULT_URDF, "left_tcp", "right_tcp")
+        .unwrap()
+        .with_armature(0.01)
+        .unwrap()
+}
+
+fn lfo_skill(model: &Model) -> Skill {
+    let demos = pbd_learn::read_demo_dir(&repo("data/demos")).unwrap();
+    pbd_learn::learn(
+        &demos,
+        &pbd_learn::pipeline::LearnSettings::default(),
+        &pbd_learn::config::ConfigSettings::default(),
+        model,
+        "bimanual_lwr4",
+        &mut |_, _, _| {},
+    )
+    .unwrap()
+    .skill
+}
+
+fn write(skill: &Skill, name: &str) -> String {
+    let dir = std::env::temp_dir().join(format!("pbd-play-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    skill.save(&path).unwrap();
+    path.display().to_string()
+}
+
+/// Runs `ticks` ticks from `q0` (wire order); returns the reference samples, the events and
+/// the allocations made on the ticks.
+fn run(
+    ctrl: &mut Controller,
+    model: &Model,
+    q0: &[f64; N_JOINTS],
+    ticks: usize,
+    mut every: impl FnMut(usize, &mut Controller, &mut Events),
+) -> (
+    Vec<ReferenceSample>,
+    Vec<(usize, EventKind, f64)>,
+    usize,
+    Vec<f64>,
+) {
+    let perm: Vec<usize> = WIRE_JOINTS
+        .iter()
+        .map(|n| model.joint_index(n).unwrap())
+        .collect();
+    let mut q = vec![0.0; model.nv()];
+    for i in 0..N_JOINTS {
+        q[perm[i]] = q0[i];
+    }
+    let mut plant = MiniPlant {
+        data: Data::new(model),
+        perm,
+        qd: vec![0.0; model.nv()],
+        q,
+        model: model.clone(),
+    };
+    let (mut cmd, mut reference, mut events) = (
+        PlantCommand::default(),
+        ReferenceSample::default(),
+        Events::default(),
+    );
+    let (mut refs, mut evs, mut allocs, mut speed) = (Vec::new(), Vec::new(), 0, Vec::new());
+    for k in 0..ticks {
+        let st = plant.state(k as u64);
+        speed.push(st.qdot.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+        let (_, a) = counted(|| ctrl.tick(&st, &mut cmd, &mut reference, &mut events));
+        allocs += a;
+        every(k, ctrl, &mut events);
+        evs.extend(events.iter().map(|(kind, v)| (k, kind, v)));
+        events.clear();
+        refs.push(reference);
+        plant.step(&cmd, &[nalgebra::Vector3::zeros(); 2]);
+    }
+    (refs, evs, allocs, speed)
+}
+
+fn start_q(skill: &Skill) -> [f64; N_JOINTS] {
+    let ic = &skill.initial_configuration;
+    std::array::from_fn(|i| {
+        let k = ic
+            .joint_names
+            .iter()
+            .position(|n| n == WIRE_JOINTS[i])
+            .unwrap();
+        ic.q[k]
+    })
+}
+
+#[test]
+fn moves_to_the_start_then_plays_with_learned_speed_stiffness_and_w_a() {
+    let model = model();
+    let mut skill = lfo_skill(&model);
+    let settings = *skill.dmp.settings();
+    // a refinement with constant profiles the outcome can be checked against (eq. 33-34):
+    // Sigma_a = (0, 2000, 0) (stiffer than kappa: the floor), Sigma_r = (900, 0, 300)
+    skill.refinement.nu = Some(PhaseSignal::constant(&settings, &[2.0]).unwrap());
+    skill.refinement.stiffness =
+        Some(PhaseSignal::constant(&settings, &[0.0, 2000.0, 0.0, 900.0, 0.0, 300.0]).unwrap());
+    skill.refinement.w_a = Some(PhaseSignal::constant(&settings, &[0.5; 6]).unwrap());
+    let path = write(&skill, "refined.json");
+    let text = format!(
+        "mode = \"play\"\n[play]\nskill = {path:?}\nmove_speed = 0.5\nmove_min_s = 0.2\nsettle_s = 0.1\nnu_scale = 0.75\n"
+    );
+    let cfg = Config::from_toml(&text, "test").unwrap();
+    let mut ctrl = Controller::new(&cfg).unwrap();
+    assert!(ctrl.warnings.is_empty(), "{:?}", ctrl.warnings);
+    let goal = start_q(&skill);
+    // 0.3 rad away on two joints: a minimum-jerk move of 1.875 * 0.3 / 0.5 = 1.125 s
+    let mut q0 = goal;
+    q0[2] += 0.3;
+    q0[10] -= 0.2;
+    let ticks = (1.6 / DT) as usize;
+    let (refs, events, allocs, speed) = run(&mut ctrl, &model, &q0, ticks, |k, ctrl, ev| {
+        // the operator slows the playback down at 1.4 s; out-of-range scales are refused
+        if k == (1.4 / DT) as usize {
+            assert!(!ctrl.set_nu_scale(0.0, ev) && !ctrl.set_nu_scale(f64::NAN, ev));
+            assert!(!ctrl.set_nu_scale(4.5, ev));
+            assert!(ctrl.set_nu_scale(0.25, ev));
+        }
+    });
+    assert_eq!(allocs, 0, "the play tick allocates on the loop thread");
+    let started = events
+        .iter()
+        .find(|e| e.1 == EventKind::PlayStarted)
+        .expect("the skill started");
+    let move_s = started.2;
+    assert!((move_s - 1.125).abs() < 1e-9, "move time {move_s}");
+    // the skill starts on the tick that completes move time + settle
+    assert_eq!(started.0 + 1, ((move_s + 0.1) / DT).round() as usize);
+    let peak = speed[..started.0].iter().fold(0.0f64, |m, v| m.max(*v));
+    assert!(
+        peak <= 0.5 * 1.1,
+        "peak joint speed {peak} rad/s of the move"
+    );
+    assert!(peak >= 0.5 * 0.8, "the move used its speed: {peak}");
+    let r = refs[started.0 + 200];
+    assert!(r.phase < 1.0);
+    // nu = nu(x) * nu_scale = 2 * 0.75, later 2 * 0.25
+    assert!((r.nu - 1.5).abs() < 1e-9, "nu {}", r.nu);
+    assert!((refs[ticks - 1].nu - 0.5).abs() < 1e-9);
+    assert!(events
+        .iter()
+        .any(|e| e.1 == EventKind::NuScale && e.2 == 0.25));
+    // eq. 33-34: K = max(kappa - Sigma, floor), rotations at k_rot
+    let k = r.stiffness;
+    for (i, want) in [
+        (0, 1000.0),
+        (1, 100.0),
+        (2, 1000.0),
+        (6, 100.0),
+        (7, 1000.0),
+        (8, 700.0),
+    ] {
+        assert!(
+            (k[i] - want).abs() < 1e-9,
+            "K[{i}] = {} (want {want})",
+            k[i]
+        );
+    }
+    assert_eq!(k[3], 60.0);
+    assert_eq!(k[9], 60.0);
+    assert!(r.w_a.iter().all(|w| (w - 0.5).abs() < 1e-12), "{:?}", r.w_a);
+    let sigma = [0.0, 2000.0, 0.0, 900.0, 0.0, 300.0];
+    assert!(r.sigma.iter().zip(sigma).all(|(a, b)| (a - b).abs() < 1e-9), "{:?}", r.sigma);
+    // the status
+    let st = ctrl.play_status().unwrap();
+    assert_eq!(st.stage.name(), "skill");
+    assert!((st.move_s - move_s).abs() < 1e-12 && st.skill_start > 0.0);
+}
+
+#[test]
+fn unrefined_skill_plays_plainly_with_a_warning_and_foreign_skill_is_refused() {
+    let model = model();
+    let mut skill = lfo_skill(&model);
+    let path = write(&skill, "lfo.json");
+    let text = format!(
+        "mode = \"play\"\n[play]\nskill = {path:?}\nmove_min_s = 0.2\nsettle_s = 0.0\n[gains]\nk_posture = 6.0\n"
+    );
+    let cfg = Config::from_toml(&text, "test").unwrap();
+    let mut ctrl = Controller::new(&cfg).unwrap();
+    assert_eq!(ctrl.warnings.len(), 1, "{:?}", ctrl.warnings);
+    assert!(ctrl.warnings[0].contains("nu = 1, K = kappa, W_a = I"));
+    let (refs, _, allocs, _) = run(
+        &mut ctrl,
+        &model,
+        &start_q(&skill),
+        (0.6 / DT) as usize,
+        |_, _, _| {},
+    );
+    assert_eq!(allocs, 0);
+    let r = refs.last().unwrap();
+    assert!(r.phase < 1.0 && r.nu == 1.0 && r.w_a == [1.0; 6]);
+    assert_eq!((r.stiffness[0], r.stiffness[8]), (1000.0, 1000.0));
+
+    // another robot: a joint renamed
+    let renamed = std::mem::replace(
+        &mut skill.initial_configuration.joint_names[3],
+        "elbow".into(),
+    );
+    let path = write(&skill, "foreign.json");
+    let cfg =
+        Config::from_toml(&format!("mode = \"play\"\n[play]\nskill = {path:?}\n"), "t").unwrap();
+    match Controller::new(&cfg) {
+        Err(e @ ControllerError::Play { .. }) => {
+            let msg = e.to_string();
+            assert!(
+                msg.contains("another robot") && msg.contains("elbow"),
+                "{msg}"
+            );
+            assert!(
+                msg.contains(&renamed),
+                "{msg} (names the missing {renamed})"
+            );
+        }
+        Err(e) => panic!("wrong error {e}"),
+        Ok(_) => panic!("a skill for another robot was accepted"),
+    }
+    // bad play settings are typed configuration errors naming the field
+    for (bad, field) in [
+        ("nu_scale = 0.0", "play.nu_scale"),
+        ("floor = 2000.0", "play.floor"),
+        (
+            "force_gain = [0,0,0,0,0,0,0,0,0,0,0,-1]",
+            "play.force_gain[11]",
+        ),
+        ("move_speed = 9.0", "play.move_speed"),
+    ] {
+        let e = Config::from_toml(&format!("[play]\n{bad}\n"), "t")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(field), "{bad}: {e}");
+    }
+    assert!(Config::from_toml("mode = \"play\"\n", "t")
+        .unwrap_err()
+        .to_string()
+        .contains("play.skill"));
+}
