@@ -63,15 +63,19 @@ def refinement_plan(b) -> dict:
 
 def speed_plan(b) -> dict:
     """One sweep from the start to the end of the absolute insertion: fast in free space, slow
-    at both insertions (no turn: nothing is blended, nu(x) is recorded). Without ``correct``
-    the operator does not back off on a jam (a back-off would be a turn, i.e. a blend). ``b``:
-    the ends of the refined skill's segments (its nominal time: the operator pushes along the
-    path it has just taught, see ``skill_path``)."""
+    at both insertions; nu(x), the wrenches and the environment stiffness are recorded. The
+    operator guides across the path as they push from shortly before A's mouth on
+    (``correct``: at the teaching stiffness the parts meet A's mouth and the pedestal's peg
+    off-centre otherwise; in free space a guiding push that runs ahead of the robot would drag
+    it off its path); a back-off on a jam is a turn (a blend, as any correction). ``b``: the
+    ends of the refined skill's segments (its nominal time: the operator pushes along the path
+    it has just taught, see ``skill_path``)."""
+    profile = [[0.0, 1.5], [b[0] - 0.4, 1.5], [b[0], 0.5], [b[1], 0.5], [b[1] + 0.3, 1.5],
+               [b[2] - 0.3, 1.5], [b[2], 0.5], [b[3], 0.5]]
     return {"steps": [
         {"action": "pause", "duration": 3.7},
-        {"action": "advance", "to": b[3], "correct": False, "timeout": 25.0,
-         "speed_profile": [[0.0, 1.5], [b[0] - 0.4, 1.5], [b[0], 0.5], [b[1], 0.5], [b[1] + 0.3, 1.5],
-                           [b[2] - 0.3, 1.5], [b[2], 0.5], [b[3], 0.5]]},
+        {"action": "advance", "to": b[0] - 0.4, "correct": False, "timeout": 10.0, "speed_profile": profile},
+        {"action": "advance", "to": b[3], "correct": True, "timeout": 25.0, "speed_profile": profile},
         {"action": "pause", "duration": 0.3},
     ], "config": OPERATOR}
 
@@ -91,6 +95,30 @@ def skill_path(skill: pathlib.Path, out: pathlib.Path, name: str) -> dict:
             "q2": [a[3].tolist() for a in arms], "boundaries": ends}
     (out / name).write_text(json.dumps(path))
     return path
+
+
+def speed_path(taught: dict, truth: dict, out: pathlib.Path, splice: tuple[float, float]) -> dict:
+    """The path the teacher pushes along in the speed pass: the path they have just taught
+    (``taught``, a person knows it) in free space, fading over ``splice`` (nominal times) into
+    the task's ground truth where the parts meet (a person sees the parts: at the taught
+    path's remaining 1-2 deg the 1 mm clearance would jam)."""
+    t = np.asarray(taught["t"])
+    tt = np.asarray(truth["t"])
+    mixed = {"t": taught["t"], "boundaries": taught["boundaries"]}
+    u = np.clip((t - splice[0]) / (splice[1] - splice[0]), 0.0, 1.0)[:, None]
+    for k in ("p1", "p2"):
+        at = np.asarray(taught[k])
+        gt = np.stack([np.interp(t, tt, np.asarray(truth[k])[:, i]) for i in range(3)], axis=1)
+        mixed[k] = ((1 - u) * at + u * gt).tolist()
+    for k in ("q1", "q2"):
+        at = np.asarray(taught[k])
+        gq = np.asarray(truth[k])
+        gt = np.stack([np.interp(t, tt, gq[:, i]) for i in range(4)], axis=1)
+        gt *= np.sign(np.sum(gt * at, axis=1, keepdims=True) + 1e-12)  # same hemisphere
+        q = (1 - u) * at + u * gt
+        mixed[k] = (q / np.linalg.norm(q, axis=1, keepdims=True)).tolist()
+    (out / "speed_path.json").write_text(json.dumps(mixed))
+    return mixed
 
 
 def write_truth(out: pathlib.Path) -> dict:
@@ -292,12 +320,13 @@ def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: st
     final = refined
     speed_mcap = None
     if speed_pass:
-        taught = skill_path(refined, out, "taught_path.json")
+        taught = speed_path(skill_path(refined, out, "taught_path.json"), truth, out, (b[0] - 0.9, b[0] - 0.5))
         s2, p2, final = teach_session(a, out, "speed", refined, speed_plan(taught["boundaries"]), 60.0,
-                                      truth="taught_path.json")
+                                      truth="speed_path.json")
         speed_mcap = out / "speed.mcap"
         o2 = p2["operator"]
-        r = o2["log"][1] if len(o2["log"]) > 1 else o2["log"][-1]
+        sweep = [r for r in o2["log"] if r["action"] == "advance"] or o2["log"][-1:]
+        r = {**sweep[-1], "s_start": sweep[0]["s_start"], "timed_out": any(x["timed_out"] for x in sweep)}
         res["teach_time_s"] += p2["sim_time"]
         res["reencode_ms"] += reencode_ms(speed_mcap)
         report(f"teach: speed pass on the refined skill: {p2['sim_time']:.1f} s simulated, progress "
