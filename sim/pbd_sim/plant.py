@@ -16,7 +16,8 @@ Model (built with ``mujoco.MjSpec`` from the URDF, the single source of truth of
 * grasp welds ``grasp_left`` (left_tcp - tube A) and ``grasp_right`` (right_tcp - tube B),
   switched by the gripper command. Closing a gripper welds the part at its *current* pose
   relative to the TCP if the TCP is within ``grasp_radius`` (3 cm) of the part's axis, between
-  its ends; otherwise the gripper closes empty;
+  its ends; otherwise the gripper closes empty. A part that starts in the hand starts welded at
+  ``PlantConfig.hold(arm)`` (:func:`default_hold` unless ``PlantConfig.holds`` says otherwise);
 * a snap-fit latch ``latch`` (tube A - tube B weld), switched on by the plant when B is pushed
   home (>= ``latch_depth_ratio`` = 97 % of the depth, within 2 deg): the joined vacuum-cleaner
   tube then holds together when the hands release it.
@@ -99,7 +100,11 @@ class Hold:
     quat: tuple[float, float, float, float]
 
 
-def default_hold(length: float, grasp_from_end: float = 0.06) -> Hold:
+#: the TCP's distance from the far end of the part it holds, along the part's axis [m]
+GRASP_FROM_END = 0.06
+
+
+def default_hold(length: float, grasp_from_end: float = GRASP_FROM_END) -> Hold:
     q = _quat_from_rot_y(math.pi / 2)  # part z -> TCP x
     return Hold(pos=(length - grasp_from_end, 0.0, 0.0), quat=tuple(q))
 
@@ -138,6 +143,15 @@ class PlantConfig:
     #: and 20000 (stiff, ``scene.FIXTURE_STIFFNESS_STIFF``)
     fixture_stiffness: float | None = FIXTURE_STIFFNESS_SOFT
     fixture: FixtureParams = dataclasses.field(default_factory=FixtureParams)  #: its geometry
+    #: pose of each part in its TCP's frame (left: tube A, right: tube B) when it starts in the
+    #: hand; ``None``: :func:`default_hold` of both (:mod:`pbd_sim.randomise` draws them)
+    holds: tuple[Hold, Hold] | None = None
+
+    def hold(self, arm: str) -> Hold:
+        """Pose of ``arm``'s part in the TCP frame when it starts in the hand."""
+        if self.holds is not None:
+            return self.holds[ARMS.index(arm)]
+        return default_hold(self.scene.length_a if arm == "left" else self.scene.length_b)
 
 
 @dataclasses.dataclass
@@ -324,7 +338,7 @@ class Plant:
             fs = m.sensor(f"{a}_ft_force").id
             ts = m.sensor(f"{a}_ft_torque").id
             self.ft_adr[a] = (m.sensor_adr[fs], m.sensor_adr[ts])
-        self.holds = {a: default_hold(self.cfg.scene.length_a if a == "left" else self.cfg.scene.length_b) for a in ARMS}
+        self.holds = {a: self.cfg.hold(a) for a in ARMS}
         self.qdot_limit = urdf_velocity_limits(self.cfg.urdf)
         self.contacts = gt.ContactMonitor(m)
         self.limits = self._new_limit_monitor()
