@@ -4,6 +4,7 @@
                       [--operator profile.json] [--no-grasp] [--timeout 2.0] [--json out.json]
                       [--teach-plan plan.json --truth-path path.json [--stop-when-done]]
                       [--fixture-stiffness 2000|20000|none] [--fixture-trace]
+                      [--randomise SEED [--randomise-ranges ranges.json]]
 
 Start the controller first or after (the plant waits ``--connect-timeout`` seconds for its
 ports), e.g. ``target/release/pbd-ctrl echo-hold --prefix pbd/run1``. The operator profile is
@@ -18,8 +19,16 @@ following the plan; ``--stop-when-done`` ends the run when the plan is finished.
 fixture (a spring-loaded plate, :class:`pbd_sim.scene.FixtureParams`) has
 ``--fixture-stiffness`` N/m (default 2000; ``none``: no fixture).
 
+``--randomise SEED`` runs the scene :func:`pbd_sim.randomise.sample` draws for the seed (grasp
+offsets, pedestal position, friction, clearance; ``docs/randomisation.md``), within the default
+ranges or those of ``--randomise-ranges`` (JSON, the keys of :class:`pbd_sim.randomise.Ranges`).
+The controller is not told.
+
 Prints one JSON line: lockstep statistics (ticks/s, round-trip p50/p99) and the ground truth
-(insertion, seat, peak contact forces, limit violations).
+(insertion, seat, peak contact forces, limit violations), the randomised scene (``scene``: the
+seed and the drawn values, ``null`` without ``--randomise``) and ``peak_force``: the peak contact
+force between tube A and tube B (``relative_insertion``) and between the joined tube (A or B) and
+the pedestal with its peg (``absolute_insertion``), in N.
 """
 
 from __future__ import annotations
@@ -30,10 +39,12 @@ import sys
 
 import numpy as np
 
+from .ground_truth import ContactMonitor
 from .ipc import PlantEndpoint, run_lockstep
 from .operator import TeachingOperator
 from .plant import OperatorProfile, Plant, PlantConfig, SequenceError
-from .scene import FIXTURE_STIFFNESS_SOFT
+from .randomise import Ranges, sample
+from .scene import FIXTURE_STIFFNESS_SOFT, PEDESTAL, TUBE_A, TUBE_B
 
 
 class OperatorDone(Exception):
@@ -96,6 +107,14 @@ class ViewerHook:
             raise KeyboardInterrupt
 
 
+def peak_forces(contacts: ContactMonitor) -> dict[str, float]:
+    """Peak contact force [N] of each insertion: tube B in tube A (relative) and the joined tube
+    (A or B) on the pedestal body, its block and peg (absolute)."""
+    peak = contacts.peak_between
+    return {"relative_insertion": round(peak(TUBE_A, TUBE_B), 2),
+            "absolute_insertion": round(max(peak(PEDESTAL, TUBE_A), peak(PEDESTAL, TUBE_B)), 2)}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pbd_sim", description=__doc__.split("\n\n")[0])
     ap.add_argument("--prefix", default="pbd", help="iceoryx2 service prefix")
@@ -114,6 +133,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="record the fixture's ground truth every 5 ms into the summary (fixture_trace)")
     ap.add_argument("--fixture-stiffness", type=_stiffness, default=FIXTURE_STIFFNESS_SOFT,
                     help="calibration fixture spring [N/m] (2000 soft, 20000 stiff) or none")
+    ap.add_argument("--randomise", type=int, metavar="SEED", help="randomise the scene with this seed")
+    ap.add_argument("--randomise-ranges", metavar="FILE", help="ranges of the randomisation, JSON (needs --randomise)")
     a = ap.parse_args(argv)
     if (a.teach_plan is None) != (a.truth_path is None):
         ap.error("--teach-plan and --truth-path go together")
@@ -121,6 +142,18 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--operator and --teach-plan exclude each other")
     if a.stop_when_done and not a.teach_plan:
         ap.error("--stop-when-done needs --teach-plan")
+    if a.randomise_ranges and a.randomise is None:
+        ap.error("--randomise-ranges needs --randomise")
+    draw = None
+    if a.randomise is not None:
+        try:
+            ranges = Ranges()
+            if a.randomise_ranges:
+                with open(a.randomise_ranges) as f:
+                    ranges = Ranges.from_json(f.read())
+            draw = sample(a.randomise, ranges)
+        except (OSError, ValueError) as e:
+            ap.error(f"--randomise: {e}")
 
     operator = None
     teacher = None
@@ -133,6 +166,8 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as e:
             ap.error(str(e))
     cfg = PlantConfig(grasped=(False, False) if a.no_grasp else (True, True), fixture_stiffness=a.fixture_stiffness)
+    if draw is not None:
+        cfg = draw.apply(cfg)
     plant = Plant(cfg, operator=operator)
     ep = PlantEndpoint(a.prefix, spin=a.spin)
     hooks = [ViewerHook(plant)] if a.viewer else []
@@ -179,6 +214,8 @@ def main(argv: list[str] | None = None) -> int:
                    "max_velocity_ratio": round(plant.limits.max_velocity_ratio, 4),
                    "max_torque_ratio": round(plant.limits.max_torque_ratio, 4)},
         "final_q": np.round(plant.q(), 5).tolist(),
+        "scene": None if draw is None else draw.as_dict(),
+        "peak_force": peak_forces(plant.contacts),
     }
     fx = plant.fixture()
     summary["fixture"] = None if fx is None else fx.as_dict()
