@@ -205,15 +205,16 @@ def test_ranges_file_keys_and_bounds():
 def test_cli_rejects_ranges_without_a_seed(tmp_path, capsys):
     ranges = tmp_path / "ranges.json"
     ranges.write_text("{}")
+    quick = ["--connect-timeout", "0.01", "--duration", "0.001"]  # should it run after all
     with pytest.raises(SystemExit) as e:
-        main(["--randomise-ranges", str(ranges)])
+        main(["--randomise-ranges", str(ranges), *quick])
     assert e.value.code == 2 and "--randomise" in capsys.readouterr().err
     ranges.write_text('{"friction": [0.5, 0.2]}')
     with pytest.raises(SystemExit) as e:
-        main(["--randomise", "1", "--randomise-ranges", str(ranges)])
+        main(["--randomise", "1", "--randomise-ranges", str(ranges), *quick])
     assert e.value.code == 2 and "friction" in capsys.readouterr().err
     with pytest.raises(SystemExit):
-        main(["--randomise", "one"])
+        main(["--randomise", "one", *quick])
 
 
 def test_peak_forces_of_the_two_insertions():
@@ -240,7 +241,16 @@ def test_cli_summary_reports_the_scene_and_the_peak_forces(prefix, tmp_path):
     ranges = tmp_path / "ranges.json"
     ranges.write_text(json.dumps(WIDE.as_dict()))
     s = run_cli(prefix, "--randomise", "5", "--randomise-ranges", str(ranges))
-    assert s["scene"] == json.loads(json.dumps(sample(5, WIDE).as_dict()))
+    draw = sample(5, WIDE)
+    assert s["scene"] == json.loads(json.dumps(draw.as_dict()))
     assert s["peak_force"] == {"relative_insertion": 0.0, "absolute_insertion": 0.0}
     assert {"insertion", "seat", "peak_contact_force", "limits", "final_q", "fixture"} <= set(s)
-    assert run_cli(prefix + "-n")["scene"] is None
+    nominal = run_cli(prefix + "-n")
+    assert nominal["scene"] is None
+    # no tick ran: the ground truth is that of the start, in the drawn scene (holds, pedestal)
+    p = Plant(draw.apply(PlantConfig()))
+    ins, seat = p.insertion(), p.seat()
+    start = {"misalignment_deg": round(ins.misalignment_deg, 3), "lateral_error": round(seat.lateral_error, 5)}
+    assert {"misalignment_deg": s["insertion"]["misalignment_deg"], "lateral_error": s["seat"]["lateral_error"]} == start
+    assert nominal["insertion"]["misalignment_deg"] != start["misalignment_deg"]
+    assert nominal["seat"]["lateral_error"] != start["lateral_error"]
