@@ -4,7 +4,7 @@
                       [--operator profile.json] [--no-grasp] [--timeout 2.0] [--json out.json]
                       [--teach-plan plan.json --truth-path path.json [--stop-when-done]]
                       [--fixture-stiffness 2000|20000|none] [--fixture-trace]
-                      [--randomise SEED [--randomise-ranges ranges.json]]
+                      [--randomise SEED [--randomise-ranges ranges.json]] [--stop-after-release S]
 
 Start the controller first or after (the plant waits ``--connect-timeout`` seconds for its
 ports), e.g. ``target/release/pbd-ctrl echo-hold --prefix pbd/run1``. The operator profile is
@@ -22,7 +22,8 @@ fixture (a spring-loaded plate, :class:`pbd_sim.scene.FixtureParams`) has
 ``--randomise SEED`` runs the scene :func:`pbd_sim.randomise.sample` draws for the seed (grasp
 offsets, pedestal position, friction, clearance; ``docs/randomisation.md``), within the default
 ranges or those of ``--randomise-ranges`` (JSON, the keys of :class:`pbd_sim.randomise.Ranges`).
-The controller is not told.
+The controller is not told. ``--stop-after-release S`` ends the run S seconds after both
+hands have let go of their parts (a trial; ``released_at`` in the summary).
 
 Prints one JSON line: lockstep statistics (ticks/s, round-trip p50/p99) and the ground truth
 (insertion, seat, peak contact forces, limit violations), the randomised scene (``scene``: the
@@ -45,6 +46,22 @@ from .operator import TeachingOperator
 from .plant import OperatorProfile, Plant, PlantConfig, SequenceError
 from .randomise import Ranges, sample
 from .scene import FIXTURE_STIFFNESS_SOFT, PEDESTAL, TUBE_A, TUBE_B
+
+
+class ReleaseStop:
+    """Ends the run ``after`` seconds once both hands have let go of their parts (a trial: the
+    skill's release, then time for the joined tube to settle on the pedestal)."""
+
+    def __init__(self, after: float):
+        self.after = after
+        self.released_at: float | None = None
+
+    def __call__(self, plant: Plant, _cmd) -> None:
+        if self.released_at is None:
+            if not (plant.holding("left") or plant.holding("right")):
+                self.released_at = plant.time
+        elif plant.time - self.released_at >= self.after:
+            raise OperatorDone()
 
 
 class OperatorDone(Exception):
@@ -133,6 +150,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="record the fixture's ground truth every 5 ms into the summary (fixture_trace)")
     ap.add_argument("--fixture-stiffness", type=_stiffness, default=FIXTURE_STIFFNESS_SOFT,
                     help="calibration fixture spring [N/m] (2000 soft, 20000 stiff) or none")
+    ap.add_argument("--stop-after-release", type=float, metavar="S",
+                    help="end the run S seconds after both hands have released their parts")
     ap.add_argument("--randomise", type=int, metavar="SEED", help="randomise the scene with this seed")
     ap.add_argument("--randomise-ranges", metavar="FILE", help="ranges of the randomisation, JSON (needs --randomise)")
     a = ap.parse_args(argv)
@@ -142,6 +161,8 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--operator and --teach-plan exclude each other")
     if a.stop_when_done and not a.teach_plan:
         ap.error("--stop-when-done needs --teach-plan")
+    if a.stop_after_release is not None and not (0.0 <= a.stop_after_release <= 60.0):
+        ap.error("--stop-after-release must be in [0, 60] s")
     if a.randomise_ranges and a.randomise is None:
         ap.error("--randomise-ranges needs --randomise")
     draw = None
@@ -174,6 +195,10 @@ def main(argv: list[str] | None = None) -> int:
     trace = FixtureTrace() if a.fixture_trace and plant.fixture() is not None else None
     if trace is not None:
         hooks.append(trace)
+    release = None
+    if a.stop_after_release is not None:
+        release = ReleaseStop(a.stop_after_release)
+        hooks.append(release)
     if a.stop_when_done:
         def stop_when_done(plant, cmd):
             if teacher.done:
@@ -205,6 +230,7 @@ def main(argv: list[str] | None = None) -> int:
         "insertion": {"depth_ratio": round(ins.depth_ratio, 4), "misalignment_deg": round(ins.misalignment_deg, 3),
                       "success": ins.success},
         "latched": plant.latched,
+        "released_at": None if release is None else release.released_at,
         "seat": {"height_error": round(seat.height_error, 5), "lateral_error": round(seat.lateral_error, 5),
                  "success": seat.success},
         "peak_contact_force": {"/".join(k): round(v, 2) for k, v in plant.contacts.peak.items()},
