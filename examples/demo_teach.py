@@ -5,11 +5,17 @@ Writes the truth path (ground-truth TCP poses of the task, ``pbd.learn.generate(
 teach mode with the MuJoCo plant and the simulated operator (``pbd_sim.operator``), prints a
 table per pass (refinement cycles, ground truth of B's tip against A's axis at the end of the
 pass), the path error of the skill at both insertion points before and after refinement
-(per-arm TCP poses against the truth path at s = 4.0 and s = 8.4), then a speed pass on the
-refined skill (a second session: the snap-fit latch makes the insertion irreversible, so the
-operator cannot go back to the start in the first one) and an autonomous playback of the
+(per-arm TCP poses against the truth path at s = 4.0 and s = 8.4), and an autonomous playback of the
 refined skill in mode ``dmp`` (as ``examples/demo_skill.py``) with the insertion and seat
 outcome by ground truth. Exits 0 when everything ran, whatever the assembly outcome.
+
+The session is also the speed-learning pass: the teacher pushes from the start to the end
+(forward and back), slow at both insertions and faster in between, and the last forward
+stroke's speed at each sample becomes the skill's nu(x) (eq. 16). ``--speed-pass`` adds a
+separate speed sweep on the refined skill (a second session: the snap-fit latch makes the
+insertion irreversible, so the operator cannot go back to the start in the first one); in
+the plant that sweep often jams at A's mouth and its corrections can spoil the refined
+insertion, so it is off by default.
 """
 
 from __future__ import annotations
@@ -53,7 +59,7 @@ def refinement_plan(b) -> dict:
         {"action": "advance", "to": 3.5, "speed": 0.5, "correct": True},
         {"action": "retreat", "to": 2.4, "speed": 0.5, "correct": True},
         {"action": "advance", "to": b[3], "correct": True,
-         "speed_profile": [[2.4, 0.5], [b[1], 0.5], [b[1] + 0.3, 1.0], [b[2] - 0.2, 1.0], [b[2], 0.5], [b[3], 0.5]]},
+         "speed_profile": [[2.4, 0.5], [b[1], 0.5], [b[1] + 0.3, 1.5], [b[2] - 0.2, 1.5], [b[2], 0.5], [b[3], 0.5]]},
         {"action": "retreat", "to": 7.2, "speed": 0.5, "correct": True},
         {"action": "advance", "to": b[3], "speed": 0.5, "correct": True},
         {"action": "retreat", "to": b[3] - 0.1, "speed": 0.3, "correct": True},
@@ -242,26 +248,34 @@ def reencode_ms(mcap: pathlib.Path) -> list[float]:
     return value[kind == 41].tolist()
 
 
-def figures(out: pathlib.Path, teach_mcap: pathlib.Path, speed_mcap: pathlib.Path | None, truth: dict) -> list[str]:
-    """The paper's Fig. 6 (nu(x) of the speed pass and the demonstrated vs learned speed) and
-    Fig. 7 (relative forces and estimated relative stiffness along the relative insertion)
-    from the logs; returns the files written."""
+def figures(out: pathlib.Path, teach_mcap: pathlib.Path, speed_mcap: pathlib.Path | None, truth: dict,
+            skill: pathlib.Path) -> list[str]:
+    """The paper's Fig. 6 (nu of the speed-learning session, the learned nu(x) of `skill`, and
+    the demonstrated vs taught speed) and Fig. 7 (relative forces and estimated relative
+    stiffness along the relative insertion) from the logs; returns the files written."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from pbd import log
     written = []
-    if speed_mcap is not None and speed_mcap.exists():
+    speed_mcap = speed_mcap if speed_mcap is not None and speed_mcap.exists() else teach_mcap
+    if speed_mcap.exists():
         r = log.read_mcap(str(speed_mcap))["/pbd/reference"]
         moving = r["mode"] == 7
         t, x, nu = r["sim_time"][moving], r["phase"][moving], r["nu"][moving]
         fig, ax = plt.subplots(2, 1, figsize=(7, 5.5), constrained_layout=True)
-        ax[0].plot(x, nu, lw=1.2)
+        ax[0].plot(x, nu, lw=0.8, alpha=0.6, label="pushed (forward strokes become nu(x))")
+        learned = json.loads(skill.read_text())["refinement"].get("nu")
+        if learned:
+            xs = np.linspace(1.0, float(np.min(x)) if len(x) else 0.05, 300)
+            ax[0].plot(xs, dmp.PhaseSignal.from_json(json.dumps(learned)).eval_many(xs)[:, 0], lw=1.6,
+                       label="learned nu(x) (eq. 16)")
+        ax[0].legend(loc="upper right")
         ax[0].invert_xaxis()
-        ax[0].set(xlabel="phase x (1 = start)", ylabel="speed scale nu", title="Fig. 6: speed profile of the speed pass")
+        ax[0].set(xlabel="phase x (1 = start)", ylabel="speed scale nu", title="Fig. 6: speed profile taught")
         ax[0].grid(alpha=0.3)
         v = np.linalg.norm(np.diff(r["absolute_position"][moving], axis=0), axis=1) / np.maximum(np.diff(t), 1e-9)
-        ax[1].plot(t[1:] - t[0], v * 1e3, lw=1.0, label="taught (speed pass)")
+        ax[1].plot(t[1:] - t[0], v * 1e3, lw=1.0, label="taught")
         tt = np.asarray(truth["t"])
         pa = (np.asarray(truth["p1"]) + np.asarray(truth["p2"])) / 2
         ax[1].plot(tt[1:], np.linalg.norm(np.diff(pa, axis=0), axis=1) / np.diff(tt) * 1e3, lw=1.0, label="demonstrated (nominal)")
@@ -294,7 +308,7 @@ def figures(out: pathlib.Path, teach_mcap: pathlib.Path, speed_mcap: pathlib.Pat
     return written
 
 
-def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: str, speed_pass: bool = True,
+def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: str, speed_pass: bool = False,
                    report=print) -> dict:
     """The whole refinement of `lfo` (a skill file) with the simulated teacher: the teaching
     session, the speed pass, the autonomous playback of the refined skill. Returns the
@@ -366,7 +380,7 @@ def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: st
     no_limits = lim["joint_violations"] == 0 and lim["torque_violations"] == 0
     res["relative_insertion_success"] = bool(i1["success"])
     res["success"] = bool(i2["success"] and seat["success"] and no_limits)
-    res["figures"] = figures(out, out / "teach.mcap", speed_mcap, truth)
+    res["figures"] = figures(out, out / "teach.mcap", speed_mcap, truth, target)
     report(f"teach: the refined skill {'assembles' if res['success'] else 'does not assemble yet'}; figures "
            f"{', '.join(res['figures'])}")
     return res
@@ -378,12 +392,14 @@ def main(argv=None) -> int:
     ap.add_argument("--skill", default=str(ROOT / "out" / "skill.json"))
     ap.add_argument("--out", default=str(ROOT / "out"))
     ap.add_argument("--prefix", default=f"pbd/teach-{os.getpid()}")
-    ap.add_argument("--no-speed-pass", action="store_true")
+    ap.add_argument("--speed-pass", action="store_true",
+                    help="a separate speed sweep after the refinement session (by default the session's forward "
+                         "strokes give nu(x))")
     a = ap.parse_args(argv)
     binary = str((ROOT / a.binary).resolve()) if not os.path.isabs(a.binary) else a.binary
     try:
         run_refinement(binary, pathlib.Path(a.skill).resolve(), pathlib.Path(a.out).resolve(), a.prefix,
-                       speed_pass=not a.no_speed_pass)
+                       speed_pass=a.speed_pass)
     except (RuntimeError, subprocess.TimeoutExpired) as e:
         print(e)
         print("teach: a session or the playback did not run")

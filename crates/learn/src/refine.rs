@@ -14,6 +14,10 @@ use pbd_dmp::{BimanualDmp, DmpSettings, PhaseSignal};
 use pbd_dualarm::{absolute_relative_near, arms_from_absolute_relative, CoopPose, Pose};
 use pbd_quat::{rotation_error, Quat};
 
+/// A recorded `nu` below this is no forward stroke (a stop or a backward stroke: corrections,
+/// not a speed to play back).
+pub const FORWARD_MIN_NU: f64 = 0.1;
+
 /// Environment stiffness above this [N/m] is fitted as this (the playback's target stiffness
 /// `kappa` is 1000 N/m by default: anything stiffer gives the stiffness floor of eq. 34).
 pub const STIFFNESS_FIT_MAX: f64 = 5000.0;
@@ -469,7 +473,8 @@ pub fn fill_nearest<T: Copy>(values: &[Option<T>]) -> Vec<Option<T>> {
 /// the skill's configuration settings): the path the robot now follows may need another
 /// redundancy resolution than the observed one (a corrected hand orientation can bring a wrist
 /// to its limit or singularity). Where this session never went, `base`'s profiles (an earlier
-/// session) carry on; where no session went, `nu` continues the nearest recorded speed (a
+/// session) carry on; `nu` keeps the forward strokes only (`nu >= FORWARD_MIN_NU`: a stop or a backward stroke is a
+/// correction, not a speed to play back); where no session went, `nu` continues the nearest recorded speed (a
 /// skill must not stop where nobody pushed), the force and the environment stiffness are zero
 /// (no contact was seen there). The `W_a` schedule is derived from the absolute force
 /// ([`w_a_schedule`], [`WaSettings::default`]); without an absolute contact it stays `None`.
@@ -485,15 +490,13 @@ pub fn refined_skill(
     skill.dmp = path.encode(&settings)?;
     // where this session did not go, the base skill's profiles (an earlier session) carry on
     let r = &base.refinement;
-    let nu = merged(
-        &path.phases,
-        &profiles
-            .nu
-            .iter()
-            .map(|v| v.map(|v| [v]))
-            .collect::<Vec<_>>(),
-        &r.nu,
-    )?;
+    // the speed of a playback is the forward speed: a backward stroke is a correction
+    let forward: Vec<Option<[f64; 1]>> = profiles
+        .nu
+        .iter()
+        .map(|v| v.filter(|v| *v >= FORWARD_MIN_NU).map(|v| [v]))
+        .collect();
+    let nu = merged(&path.phases, &forward, &r.nu)?;
     let force = merged(&path.phases, &profiles.force, &r.force)?;
     let stiffness = merged(&path.phases, &profiles.stiffness, &r.stiffness)?;
     let fitted_nu = fit_profile(&settings, &path.phases, &fill_nearest(&nu))?;
@@ -586,7 +589,12 @@ pub struct WaSettings {
     pub lead_s: f64,
     /// Duration of the smooth (C2, quintic) rise from `low` to 1 [s], > 0.
     pub ramp_s: f64,
-    /// The weight before the rise, in [0, 1] (0: relative task only).
+    /// The weight before the rise, in [0, 1]. Not 0 by default: in eq. 32 a weight `w` of
+    /// the absolute rows takes effect once `w^2 J_a H^-1 J_a^T` outgrows `lambda`, so a rise
+    /// from exactly 0 switches the absolute feed-forward on within a few per cent of the ramp
+    /// (a jerk that drove a wrist into its limit in the plant); at 0.05 the absolute spring is
+    /// 1/20 of its stiffness and the rise is smooth (the paper: "very low values of weights are
+    /// needed to enable execution of the absolute task also").
     pub low: f64,
 }
 
@@ -596,8 +604,8 @@ impl Default for WaSettings {
             onset_force: 5.0,
             median_s: 0.3,
             lead_s: 0.5,
-            ramp_s: 1.0,
-            low: 0.0,
+            ramp_s: 2.0,
+            low: 0.05,
         }
     }
 }
@@ -880,7 +888,11 @@ mod tests {
                 }
             })
             .collect();
-        let s = WaSettings::default();
+        let s = WaSettings {
+            ramp_s: 1.0,
+            low: 0.0,
+            ..WaSettings::default()
+        };
         let w = w_a_schedule(&times, &f, &s).unwrap().unwrap();
         let at = |t: f64| w[(t / 0.01).round() as usize];
         // low until 7 - 0.5 - 1 = 5.5 s, 1 from 6.5 s, the quintic in between

@@ -516,6 +516,7 @@ pub fn register(parent: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_embedded_demo, &m)?)?;
     m.add_function(wrap_pyfunction!(blend, &m)?)?;
     m.add_function(wrap_pyfunction!(tangents, &m)?)?;
+    m.add_function(wrap_pyfunction!(w_a_schedule, &m)?)?;
     m.add_class::<PyStiffnessEstimator>()?;
     m.add("SKILL_FORMAT_VERSION", pl::skill::SKILL_FORMAT_VERSION)?;
     m.add("DEMO_FORMAT_VERSION", pl::format::DEMO_FORMAT_VERSION)?;
@@ -582,6 +583,36 @@ fn blend<'py>(
         .collect();
     let times: Vec<f64> = (0..out.len()).map(|k| k as f64).collect();
     coop_dict(py, &times, &out)
+}
+
+/// The `W_a` schedule (eq. 28-32; paper section V) at nominal times `times` (s, increasing)
+/// from the absolute force magnitudes `f_a` (N) recorded there: `low` until the rise, a
+/// quintic smooth-step of `ramp_s` ending `lead_s` before the first time the running median
+/// of `|F_a|` over `median_s` reaches `onset_force`, 1 after. `None` without absolute contact.
+#[pyfunction]
+#[pyo3(signature = (times, f_a, *, onset_force=5.0, median_s=0.3, lead_s=0.5, ramp_s=2.0, low=0.05))]
+#[allow(clippy::too_many_arguments)]
+fn w_a_schedule<'py>(
+    py: Python<'py>,
+    times: numpy::PyReadonlyArray1<'_, f64>,
+    f_a: numpy::PyReadonlyArray1<'_, f64>,
+    onset_force: f64,
+    median_s: f64,
+    lead_s: f64,
+    ramp_s: f64,
+    low: f64,
+) -> PyResult<Option<A1<'py>>> {
+    let s = pl::refine::WaSettings {
+        onset_force,
+        median_s,
+        lead_s,
+        ramp_s,
+        low,
+    };
+    let t = crate::convert::vec1("times", &times, None)?;
+    let f = crate::convert::vec1("f_a", &f_a, Some(t.len()))?;
+    let w = pl::refine::w_a_schedule(&t, &f, &s).map_err(value_error)?;
+    Ok(w.map(|w| crate::convert::array1(py, w)))
 }
 
 /// Eq. 18's path directions per sample, `(K, 12)`: the unit positional tangent over
