@@ -28,13 +28,15 @@ develop: venv
 
 # The main job on the embedded default scenario: the SS-DMP playback, learning from the
 # embedded demonstrations and playing that skill, kinesthetic refinement of it by the simulated
-# teacher and the refined skill assembling autonomously, and the scripted assembly.
+# teacher and the refined skill assembling, the refined skill played autonomously (mode play)
+# on randomised scenes, and the scripted assembly.
 demo: develop
 	cargo build --quiet $(CARGO_PROFILE) -p pbd-rt-ctrl -p pbd-learn
 	$(PY) examples/demo.py
 	target/release/pbd-learn demo --demos data/demos -o out/skill.json
 	$(PY) examples/demo_skill.py
 	$(PY) examples/demo_teach.py
+	$(PY) examples/demo_play.py
 	$(PY) examples/demo_assembly.py
 
 lint: venv

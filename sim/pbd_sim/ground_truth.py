@@ -1,7 +1,7 @@
 """Ground-truth queries on the simulation, for tests and evaluation only.
 
 The controller never reads these: they use the true part poses that a real robot would not
-know. Success criteria (DESIGN.md section 5):
+know. Success criteria (docs/architecture.md sections 8 and 10):
 
 * relative insertion: depth / nominal depth >= 0.90 with axis misalignment <= 2 deg;
 * placement: after release the joined tube is seated on the pedestal within 3 mm of its seated

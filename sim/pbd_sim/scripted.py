@@ -1,7 +1,7 @@
 """A scripted run of the whole assembly in the plant, from ground truth (not a controller).
 
 It proves that the scene is solvable by this robot and exercises the success criteria of
-DESIGN.md section 5; it is test and reference material (e.g. a source of nominal paths), never
+docs/architecture.md section 10; it is test and reference material (e.g. a source of nominal paths), never
 something the controller uses. Phases, from the default start (tubes in the hands, coaxial
 along world y, 50 mm apart):
 

@@ -1,5 +1,5 @@
 """pbd-ctrl against the MuJoCo plant: the Cartesian impedance is the commanded spring in N/m
-(DESIGN section 4 of the project's docs), and a short teach session with the simulated operator
+(docs/architecture.md section 3), and a short teach session with the simulated operator
 (turns, blends, hand-overs, the refined skill written, bad requests refused)."""
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The whole assembly is solvable in the plant: a ground-truth scripted run (not a controller)
 inserts B into A, carries the joined tube to the pedestal and releases it; the success
-criteria of DESIGN.md section 5 hold."""
+criteria of docs/architecture.md section 8 hold."""
 
 from pbd_sim.plant import Plant
 from pbd_sim.scripted import run_assembly

@@ -30,7 +30,7 @@
 //! `pdot_a = (v1 + v2)/2`, `w_a = (w1 + w2)/2 - g x (w2 - w1)/2` with `g = tan(theta/4)/theta
 //! phi` (`phi` the world rotation vector of `q2 conj(q1)`; the paper's print uses `g = 0`),
 //! `pdot_r = R_a^T (v2 - v1 - w_a x (p2 - p1))`. The paper's print of eq. 27 differs
-//! (sign of the `Lambda` term, `R_a^T` on the angular rows); per DESIGN.md errata the
+//! (sign of the `Lambda` term, `R_a^T` on the angular rows); per the errata of docs/architecture.md the
 //! verified derivation is used.
 //!
 //! *Forces.* TCP wrenches `F_i, M_i` are world-frame at the TCP points and are the wrenches
@@ -40,7 +40,7 @@
 //! `M_a, M_r` include the lever-arm terms of the exact dual.
 //!
 //! *Errors.* Orientation errors of eq. 31 are rotation vectors `2 log(q_n conj(q))`
-//! ([`pbd_quat::rotation_error`], DESIGN.md section 4), so `K` multiplies radians.
+//! ([`pbd_quat::rotation_error`], docs/architecture.md section 3), so `K` multiplies radians.
 //!
 //! See [`control`] for the control law's conventions (weighting by `W_a`, saturation).
 //!
@@ -63,11 +63,11 @@
 //!    `F_a = F1 + F2` in world axes (print: each force rotated into its own TCP frame).
 //! 5. Eq. 28: `J_e^T F_e` (errata), with the `W_a`-weighted `J_e`; `H`, `h` of the whole
 //!    robot (the print's block-diagonal `H_e` is only exact without a shared torso).
-//! 6. Eq. 31: rotation errors are `2 log(q_n conj(q))` (rotation vectors, DESIGN.md 4).
+//! 6. Eq. 31: rotation errors are `2 log(q_n conj(q))` (rotation vectors, docs/architecture.md section 3).
 //! 7. `W_a` weights rows of the task equation (Chiaverini-style weighted DLS), see [`control`].
-//! 8. `K`, `D`, `K_f` act on accelerations with unit apparent inertia, so with `K_f = I` a
-//!    wrench `F` deflects the task by `K^{-1} F` (`K` in N/m and N m/rad as in the paper's
-//!    experiments).
+//! 8. Eq. 29 acts as a wrench (`K e + D edot + K_f (F_d - F_e)` through `J_w^T`) and the
+//!    nominal acceleration through the task-space inertia, so a wrench `F` deflects the task by
+//!    `K^{-1} F` (`K` in N/m and N m/rad as in the paper's experiments), see [`control`].
 //!
 //! # Frames updated by each algorithm
 //! [`forward_kinematics`] and [`control_law`] update every frame; [`compute_frame_jacobian`]

@@ -234,7 +234,7 @@ fn zero_absolute_weight_frees_the_absolute_pose_and_holds_the_relative_one() {
 #[test]
 fn unsensed_push_deflects_by_f_over_k_along_every_task_axis() {
     // the operator's push is not measured (K_f = 0, F_e = 0): the stiffness must still be
-    // the commanded one in N/m, not Lambda(q) K (DESIGN section 4 of the project's docs)
+    // the commanded one in N/m, not Lambda(q) K (docs/architecture.md section 3)
     for (block, dir) in [(0usize, 0usize), (0, 1), (0, 2), (6, 0), (6, 1), (6, 2)] {
         let mut sim = Sim::new(common::lwr());
         let mut g = gains(&sim.model);

@@ -11,7 +11,7 @@
 //! | SS-DMP encoding, forward + time-reversed | [`pipeline::encode`] (`pbd-dmp`) | eq. 6-16, footnote 2 |
 //! | initial configuration (QP differential IK + global search) | [`config`] | II, ref. [12] |
 //! | the skill file | [`skill`] | |
-//! | synthetic demonstrations with ground truth, scoring | [`synth`], [`evaluate`] | DESIGN.md 5 |
+//! | synthetic demonstrations with ground truth, scoring | [`synth`], [`evaluate`] | docs/architecture.md 10 |
 //!
 //! One-way dependencies: `pbd-quat`, `pbd-dmp`, `pbd-dualarm`; nothing about IPC or time.
 

@@ -204,7 +204,7 @@ pub fn phase_index(x: f64, alpha_x: f64, n: usize) -> usize {
 
 /// Unit path directions per sample for eq. 18: the positional tangent `t` over `[p_a; p_r]`
 /// and the rotation axis `s` over `[w_a; w_r]` (6-D each, world / absolute frame as the task
-/// velocities). Where the path pauses (t = dp/dx undefined, DESIGN errata on eq. 18) the chord to
+/// velocities). Where the path pauses (t = dp/dx undefined, docs/architecture.md errata on eq. 18) the chord to
 /// the nearest sample at least `min_step` (m, rad) away is used, ahead of the sample, or behind
 /// it at the end of the path: an operator can push through a pause. A path that never moves
 /// that far gets zeros (no push moves it).

@@ -1,4 +1,4 @@
-//! Synthetic demonstrations of the reference task (DESIGN.md section 5) with their ground
+//! Synthetic demonstrations of the reference task (docs/architecture.md section 10) with their ground
 //! truth, for tests, the benchmark and the embedded default demo set.
 //!
 //! The ground-truth task is defined in the robot's task space from the scene geometry

@@ -384,7 +384,7 @@ impl From<Quat> for UnitQuaternion<f64> {
 }
 
 /// Rotation error `2 log(a * conj(b))` on the shortest path: the world-frame rotation vector
-/// that takes `b` to `a` (DESIGN.md section 4; used by eq. 8, 17 and 31).
+/// that takes `b` to `a` (docs/architecture.md section 3; used by eq. 8, 17 and 31).
 pub fn rotation_error(a: &Quat, b: &Quat) -> Vector3<f64> {
     2.0 * (*a * b.conj()).canonical().log()
 }

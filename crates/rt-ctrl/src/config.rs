@@ -2,7 +2,7 @@
 //! file) is a valid configuration. Unknown keys are errors (a typo must not be silently ignored).
 //!
 //! ```toml
-//! mode = "hold"                 # hold | joint | cartesian | script | dmp | zero
+//! mode = "hold"                 # hold | joint | cartesian | script | dmp | teach | play | zero
 //! [plant]                       # the plant process pbd-ctrl spawns and supervises
 //! spawn = true
 //! command = [".venv/bin/python", "-m", "pbd_sim"]

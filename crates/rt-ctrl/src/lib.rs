@@ -7,7 +7,7 @@
 //! - [`config`]: the `scenario.toml` schema (`pbd-ctrl run --config`), defaults for everything,
 //!   typed errors.
 //! - [`controller`]: one tick, transport-free and allocation-free: watchdog (sequence, NaN/inf,
-//!   range) with safe hold and recovery, modes hold / joint / cartesian / script / dmp through
+//!   range) with safe hold and recovery, modes zero / hold / joint / cartesian / script / dmp / teach / play through
 //!   `pbd_dualarm`'s bi-manual impedance law (eq. 28-32), payloads, grippers.
 //! - [`daemon`]: `pbd-ctrl run`: the supervised plant child, the lockstep or paced loop, loop
 //!   statistics, the end conditions (signal, plant exit or loss, stop request).

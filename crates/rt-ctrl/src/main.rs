@@ -1,4 +1,4 @@
-//! `pbd-ctrl`: the controller daemon. For now it carries the wire contract and a plumbing peer:
+//! `pbd-ctrl`: the controller daemon, its control client and two plumbing tools:
 //!
 //! - `pbd-ctrl wire-layout` prints the sizes, offsets and type names of the wire structs as JSON
 //!   (the Python plant's ctypes mirror is tested against it);
@@ -10,8 +10,8 @@
 //!   timeout, and prints a JSON summary. `--corrupt-seq-at K` answers tick K with a wrong
 //!   `seq` (to test the plant's check).
 //!
-//! - `pbd-ctrl ctl --prefix P status|stop|mode M|gripper L R|load SCRIPT.toml|save-skill PATH|nu-scale X` talks to a
-//!   running daemon's control service (iceoryx2 request-response `P/control`) and prints the
+//! - `pbd-ctrl ctl --prefix P status|stop|mode M|gripper open|close open|close|load SCRIPT.toml|save-skill PATH|nu-scale X`
+//!   talks to a running daemon's control service (iceoryx2 request-response `P/control`) and prints the
 //!   answer as JSON.
 //! - `pbd-ctrl run [--config scenario.toml] [--paced] [--mode M] [--prefix P] [--log PATH]
 //!   [--duration S] [--no-spawn] [--plant-arg ARG]...` runs the controller daemon: spawns and

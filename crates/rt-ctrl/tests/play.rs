@@ -184,7 +184,11 @@ fn moves_to_the_start_then_plays_with_learned_speed_stiffness_and_w_a() {
     assert_eq!(k[9], 60.0);
     assert!(r.w_a.iter().all(|w| (w - 0.5).abs() < 1e-12), "{:?}", r.w_a);
     let sigma = [0.0, 2000.0, 0.0, 900.0, 0.0, 300.0];
-    assert!(r.sigma.iter().zip(sigma).all(|(a, b)| (a - b).abs() < 1e-9), "{:?}", r.sigma);
+    assert!(
+        r.sigma.iter().zip(sigma).all(|(a, b)| (a - b).abs() < 1e-9),
+        "{:?}",
+        r.sigma
+    );
     // the status
     let st = ctrl.play_status().unwrap();
     assert_eq!(st.stage.name(), "skill");
