@@ -60,9 +60,11 @@ VARIANTS = {
                              "refined and adapted, at the demonstration's speed"),
 }
 
-#: ``[gains]`` and ``[payload]`` of every trial: the posture gain along the skill's joint path
+#: ``[gains]`` and ``[payload]`` of every trial: the controller's default gains (a stiffer
+#: posture pull, k_posture 6, drove the latched tube's left wrist roll unstable on some scenes:
+#: a watchdog fault on 19 of 25 trials at the demonstration's speed, 0 of 12 at the default 2)
 #: and the tubes' masses (what the grippers hold; the controller compensates them)
-TRIAL_GAINS = {"k_posture": 6.0}
+TRIAL_GAINS: dict = {}
 TRIAL_PAYLOAD = {"left_mass": 0.15, "right_mass": 0.12}
 
 

@@ -32,7 +32,7 @@ def test_scenario_is_a_play_run_with_a_randomised_plant(tmp_path):
     assert 'mode = "play"' in text
     assert '"--randomise", "7"' in text and '"--stop-after-release", "1.0"' in text
     assert "adapt_stiffness = false" in text and "nu_scale = 1.5" in text
-    assert "k_posture = 6.0" in text and "left_mass = 0.15" in text
+    assert "left_mass = 0.15" in text
 
 
 def test_parallel_trials_are_scored_and_the_learned_speed_shortens_them(lfo_skill, pbd_ctrl, tmp_path):

@@ -60,3 +60,18 @@ def test_stiffness_estimator_recovers_a_spring():
         learn.StiffnessEstimator(window=0)
     with pytest.raises(ValueError):
         est.update(np.array([np.nan, 0, 0]), np.zeros(3))
+
+
+def test_w_a_schedule_rises_smoothly_before_the_absolute_contact():
+    t = np.arange(0.0, 10.0, 0.01)
+    f = np.where(t >= 6.999, 8.0, 0.0)
+    f[(t > 1.98) & (t < 2.02)] = 20.0  # a short inertial spike is no contact (median over 0.3 s)
+    w = learn.w_a_schedule(t, f)
+    # defaults: 0.05 until 7 - 0.5 - 2 = 4.5 s, a quintic to 1 at 6.5 s
+    u = np.clip((t - 4.5) / 2.0, 0.0, 1.0)
+    assert np.allclose(w, 0.05 + 0.95 * u**3 * (10 - 15 * u + 6 * u**2), atol=1e-12)
+    assert learn.w_a_schedule(t, np.zeros_like(t)) is None  # no absolute contact: W_a = I
+    with pytest.raises(ValueError, match="low"):
+        learn.w_a_schedule(t, f, low=2.0)
+    with pytest.raises(ValueError, match="f_a"):
+        learn.w_a_schedule(t, f[:10])

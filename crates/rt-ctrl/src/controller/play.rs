@@ -27,6 +27,9 @@ use crate::config::{PlayConfig, NU_SCALE_MAX};
 use crate::logger::{EventKind, ReferenceSample};
 use crate::wire::{PlantState, N_JOINTS};
 
+/// The positional axes of the extended task `[p_a, w_a, p_r, w_r]` (what eq. 34 adapts).
+const POSITION_AXES: [usize; 6] = [0, 1, 2, 6, 7, 8];
+
 /// A skill as play mode needs it (loaded and checked off the loop).
 pub struct PlaySkill {
     dmp: BimanualDmp,
@@ -274,7 +277,8 @@ impl Play {
         self.status.stage = stage;
     }
 
-    /// `signal(x)` into `out` (its first `out.len()` dimensions); `false` without a signal.
+    /// `signal(x)` into `out` (its length is the signal's dimension, checked at load); `false`
+    /// without a signal.
     fn eval(signal: &Option<PhaseSignal>, x: f64, scratch: &mut [f64], out: &mut [f64]) -> bool {
         match signal {
             Some(s) => s.eval_into(x, &mut scratch[..s.n_basis()], out).is_ok(),
@@ -311,15 +315,13 @@ impl Play {
             self.gains.k = k;
         }
         // the damping follows a stiffness change of more than 10 % at once
-        let changed = (0..6).any(|i| {
-            let k = self.gains.k[(6 * (i / 3) + i % 3, 6 * (i / 3) + i % 3)];
-            (k - self.k_designed[i]).abs() > 0.1 * self.k_designed[i]
-        });
-        if changed {
+        let k = POSITION_AXES.map(|i| self.gains.k[(i, i)]);
+        if k.iter()
+            .zip(&self.k_designed)
+            .any(|(k, d)| (k - d).abs() > 0.1 * d)
+        {
             self.damping.refresh();
-            for i in 0..6 {
-                self.k_designed[i] = self.gains.k[(6 * (i / 3) + i % 3, 6 * (i / 3) + i % 3)];
-            }
+            self.k_designed = k;
         }
         let mut w = Vector6::repeat(1.0);
         if cfg.w_a_schedule && Self::eval(&self.skill.w_a, x, &mut self.scratch, &mut v[..6]) {
