@@ -220,7 +220,11 @@ def run_trials_ray(binary: str, skills: dict[str, str], job_list: Sequence[Job],
     system or the same checkout)."""
     import ray  # optional: requirements-bench.txt
 
-    ray.init(address=address, ignore_reinit_error=True, include_dashboard=False, log_to_driver=False)
+    # the workers import this module: its folder on their path (same checkout on every node)
+    sim = str(pathlib.Path(__file__).resolve().parents[1])
+    path = os.pathsep.join(p for p in (sim, os.environ.get("PYTHONPATH", "")) if p)
+    ray.init(address=address, ignore_reinit_error=True, include_dashboard=False, log_to_driver=False,
+             runtime_env={"env_vars": {"PYTHONPATH": path}})
     task = ray.remote(num_cpus=1)(run_trial)
     refs = [task.remote(binary, skills[VARIANTS[j.variant].skill], j.seed, j.variant, VARIANTS[j.variant].play,
                         None, ranges) for j in job_list]
