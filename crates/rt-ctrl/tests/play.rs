@@ -48,20 +48,25 @@ fn write(skill: &Skill, name: &str) -> String {
     path.display().to_string()
 }
 
-/// Runs `ticks` ticks from `q0` (wire order); returns the reference samples, the events and
-/// the allocations made on the ticks.
+/// What a run of the controller around the mini plant gave.
+struct Run {
+    refs: Vec<ReferenceSample>,
+    /// (tick, kind, value)
+    events: Vec<(usize, EventKind, f64)>,
+    /// Allocations made on the ticks.
+    allocs: usize,
+    /// Largest joint speed per tick [rad/s].
+    speed: Vec<f64>,
+}
+
+/// Runs `ticks` ticks from `q0` (wire order), calling `every` after each tick.
 fn run(
     ctrl: &mut Controller,
     model: &Model,
     q0: &[f64; N_JOINTS],
     ticks: usize,
     mut every: impl FnMut(usize, &mut Controller, &mut Events),
-) -> (
-    Vec<ReferenceSample>,
-    Vec<(usize, EventKind, f64)>,
-    usize,
-    Vec<f64>,
-) {
+) -> Run {
     let perm: Vec<usize> = WIRE_JOINTS
         .iter()
         .map(|n| model.joint_index(n).unwrap())
@@ -94,7 +99,12 @@ fn run(
         refs.push(reference);
         plant.step(&cmd, &[nalgebra::Vector3::zeros(); 2]);
     }
-    (refs, evs, allocs, speed)
+    Run {
+        refs,
+        events: evs,
+        allocs,
+        speed,
+    }
 }
 
 fn start_q(skill: &Skill) -> [f64; N_JOINTS] {
@@ -133,7 +143,12 @@ fn moves_to_the_start_then_plays_with_learned_speed_stiffness_and_w_a() {
     q0[2] += 0.3;
     q0[10] -= 0.2;
     let ticks = (1.6 / DT) as usize;
-    let (refs, events, allocs, speed) = run(&mut ctrl, &model, &q0, ticks, |k, ctrl, ev| {
+    let Run {
+        refs,
+        events,
+        allocs,
+        speed,
+    } = run(&mut ctrl, &model, &q0, ticks, |k, ctrl, ev| {
         // the operator slows the playback down at 1.4 s; out-of-range scales are refused
         if k == (1.4 / DT) as usize {
             assert!(!ctrl.set_nu_scale(0.0, ev) && !ctrl.set_nu_scale(f64::NAN, ev));
@@ -207,7 +222,7 @@ fn unrefined_skill_plays_plainly_with_a_warning_and_foreign_skill_is_refused() {
     let mut ctrl = Controller::new(&cfg).unwrap();
     assert_eq!(ctrl.warnings.len(), 1, "{:?}", ctrl.warnings);
     assert!(ctrl.warnings[0].contains("nu = 1, K = kappa, W_a = I"));
-    let (refs, _, allocs, _) = run(
+    let Run { refs, allocs, .. } = run(
         &mut ctrl,
         &model,
         &start_q(&skill),
