@@ -84,6 +84,8 @@ class TrialResult:
     seat_height_error_mm: float
     peak_force_relative: float
     peak_force_absolute: float
+    #: largest joint speed over its limit (plant ground truth; > 1: a velocity limit exceeded)
+    max_velocity_ratio: float
     execution_s: float | None
     move_s: float | None
     faults: int
@@ -122,7 +124,7 @@ def scenario(skill: pathlib.Path, play: dict, prefix: str, plant_json: pathlib.P
 
 def _fault(variant: str, seed: int, why: str, wall: float) -> TrialResult:
     return TrialResult(variant, seed, False, False, False, False, False, float("nan"), float("nan"), float("nan"),
-                       float("nan"), float("nan"), None, None, 0, why, wall, None)
+                       float("nan"), float("nan"), float("nan"), None, None, 0, why, wall, None)
 
 
 def run_trial(binary: str, skill: str | pathlib.Path, seed: int, variant: str = "adaptive", play: dict | None = None,
@@ -168,6 +170,7 @@ def run_trial(binary: str, skill: str | pathlib.Path, seed: int, variant: str = 
         seat_height_error_mm=seat["height_error"] * 1e3,
         peak_force_relative=gt["peak_force"]["relative_insertion"],
         peak_force_absolute=gt["peak_force"]["absolute_insertion"],
+        max_velocity_ratio=lim["max_velocity_ratio"],
         execution_s=play_status.get("execution_s"), move_s=play_status.get("move_s"),
         faults=summary["faults"], fault=fault, wall_s=wall, scene=gt.get("scene"))
 
@@ -259,18 +262,20 @@ def summarise(results: Sequence[TrialResult]) -> dict[str, dict]:
             "peak_force_relative_median": _median([r.peak_force_relative for r in ok]),
             "peak_force_absolute_median": _median([r.peak_force_absolute for r in ok]),
             "execution_s_median": _median([r.execution_s for r in ok]),
+            "max_velocity_ratio_max": max((r.max_velocity_ratio for r in ok), default=float("nan")),
         }
     return out
 
 
 def table(summary: dict[str, dict]) -> str:
     """The per-variant summary as a text table."""
-    head = f"{'variant':<14} {'trials':>6} {'success':>8} {'rel. ins.':>9} {'faults':>6} {'F_rel N':>8} {'F_abs N':>8} {'exec s':>7}"
+    head = (f"{'variant':<14} {'trials':>6} {'success':>8} {'rel. ins.':>9} {'faults':>6} {'F_rel N':>8} "
+            f"{'F_abs N':>8} {'exec s':>7} {'qd/max':>7}")
     rows = [head, "-" * len(head)]
     for v, s in summary.items():
         rows.append(f"{v:<14} {s['trials']:>6} {s['success_rate']:>8.2f} {s['relative_success_rate']:>9.2f} "
                     f"{s['faults']:>6} {s['peak_force_relative_median']:>8.1f} {s['peak_force_absolute_median']:>8.1f} "
-                    f"{s['execution_s_median']:>7.2f}")
+                    f"{s['execution_s_median']:>7.2f} {s['max_velocity_ratio_max']:>7.2f}")
     return "\n".join(rows)
 
 

@@ -574,6 +574,9 @@ pub struct PlayConfig {
     pub kappa: f64,
     /// Smallest adapted stiffness [N/m] (paper: 100), in (0, kappa].
     pub floor: f64,
+    /// Time constant of the first-order filter the adapted positional stiffness follows
+    /// eq. 34 through [s], 0..=5 (0: none; a stiffness that jumps up injects energy).
+    pub stiffness_filter_s: f64,
     /// Rotational stiffness of the absolute and relative task [N m/rad], 0.1..=1e4 (not
     /// adapted: the estimator of eq. 25 is positional).
     pub k_rot: f64,
@@ -600,6 +603,7 @@ impl Default for PlayConfig {
             adapt_stiffness: true,
             kappa: 1000.0,
             floor: 100.0,
+            stiffness_filter_s: 0.1,
             k_rot: 60.0,
             w_a_schedule: true,
             force_gain: [0.0; 12],
@@ -627,6 +631,7 @@ impl PlayConfig {
             ("nu_min", self.nu_min, 0.05, self.nu_max),
             ("kappa", self.kappa, 1.0, 1e5),
             ("floor", self.floor, 1e-3, self.kappa),
+            ("stiffness_filter_s", self.stiffness_filter_s, 0.0, 5.0),
             ("k_rot", self.k_rot, 0.1, 1e4),
         ] {
             if !(v.is_finite() && v >= lo && v <= hi) {

@@ -277,3 +277,59 @@ fn unrefined_skill_plays_plainly_with_a_warning_and_foreign_skill_is_refused() {
         .to_string()
         .contains("play.skill"));
 }
+
+#[test]
+fn adapted_stiffness_follows_eq_34_through_its_filter() {
+    let model = model();
+    let mut skill = lfo_skill(&model);
+    let settings = *skill.dmp.settings();
+    // Sigma_r,x: 0 early in the task, 900 N/m from phase 0.97 on (fitted, so a smooth step)
+    let phases: Vec<f64> = (0..200).map(|k| 0.9 + 0.1 * k as f64 / 199.0).collect();
+    let values: Vec<f64> = phases
+        .iter()
+        .flat_map(|&x| {
+            let s = if x < 0.97 { 900.0 } else { 0.0 };
+            [0.0, 0.0, 0.0, s, 0.0, 0.0]
+        })
+        .collect();
+    skill.refinement.stiffness = Some(PhaseSignal::fit(&settings, &phases, &values, 6).unwrap());
+    let path = write(&skill, "step.json");
+    let k_rx = |filter: f64| {
+        let text = format!(
+            "mode = \"play\"\n[play]\nskill = {path:?}\nmove_min_s = 0.2\nsettle_s = 0.0\nstiffness_filter_s = {filter}\n"
+        );
+        let mut ctrl = Controller::new(&Config::from_toml(&text, "test").unwrap()).unwrap();
+        let q = start_q(&skill);
+        let run = run(&mut ctrl, &model, &q, (1.6 / DT) as usize, |_, _, _| {});
+        assert_eq!(run.allocs, 0);
+        run.refs
+            .iter()
+            .map(|r| (r.phase, r.stiffness[6]))
+            .collect::<Vec<_>>()
+    };
+    let (raw, filtered) = (k_rx(0.0), k_rx(0.2));
+    // the phase is the same (the stiffness does not drive it), the stiffness lags
+    let drop = raw
+        .iter()
+        .position(|(x, k)| *x < 1.0 && *k < 500.0)
+        .expect("eq. 34 lowered K_r,x");
+    assert_eq!(raw[drop].0, filtered[drop].0);
+    assert!(
+        filtered[drop].1 > raw[drop].1 + 100.0,
+        "{:?} vs {:?}",
+        filtered[drop],
+        raw[drop]
+    );
+    // exactly a first-order lag of 0.2 s behind eq. 34 (the same phases, so the same targets)
+    let a = DT / 0.2;
+    let start = raw.iter().position(|(x, _)| *x < 1.0).unwrap();
+    let mut f = raw[start].1;
+    for k in start + 1..raw.len() {
+        f += a * (raw[k].1 - f);
+        assert!(
+            (filtered[k].1 - f).abs() < 1e-6,
+            "tick {k}: {} vs {f}",
+            filtered[k].1
+        );
+    }
+}

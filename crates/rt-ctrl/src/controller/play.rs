@@ -187,6 +187,8 @@ pub struct Play {
     damping: DampingSchedule,
     /// Positional stiffness diagonal the damping was last designed for.
     k_designed: [f64; 6],
+    /// The stiffness filter starts at eq. 34's value.
+    first_k: bool,
     nu: f64,
     nu_scale: f64,
     /// Evaluation buffers of the phase signals (no allocation on the tick).
@@ -237,6 +239,7 @@ impl Play {
             gains,
             damping,
             k_designed: [0.0; 6],
+            first_k: true,
             nu: 0.0,
             nu_scale: cfg.nu_scale,
             scratch: vec![0.0; n_basis],
@@ -287,7 +290,7 @@ impl Play {
     }
 
     /// The phase-dependent parts of the law at phase `x`: `nu`, `K` (eq. 33-34), `W_a`, `F_d`.
-    fn schedule(&mut self, x: f64) {
+    fn schedule(&mut self, x: f64, dt: f64) {
         let cfg = &self.cfg;
         let mut v = [0.0; 12];
         self.nu =
@@ -312,7 +315,17 @@ impl Play {
         if let Ok(k) =
             adapted_stiffness_matrix(cfg.kappa, &sa, &sr, cfg.floor, cfg.k_rot, cfg.k_rot)
         {
-            self.gains.k = k;
+            // a stiffness that rises at once injects energy (a time-varying spring is not
+            // passive): the positional stiffness follows eq. 34 through a first-order filter
+            let a = if self.first_k || cfg.stiffness_filter_s <= 0.0 {
+                1.0
+            } else {
+                (dt / cfg.stiffness_filter_s).min(1.0)
+            };
+            for i in POSITION_AXES {
+                self.gains.k[(i, i)] += a * (k[(i, i)] - self.gains.k[(i, i)]);
+            }
+            self.first_k = false;
         }
         // the damping follows a stiffness change of more than 10 % at once
         let k = POSITION_AXES.map(|i| self.gains.k[(i, i)]);
@@ -415,7 +428,7 @@ impl Player for Play {
             }
             Stage::Skill | Stage::Done => {
                 let x = self.state.phase();
-                self.schedule(x);
+                self.schedule(x, dt);
                 if self.skill.dmp.step(&mut self.state, dt, self.nu).is_ok() {
                     let opened = give_gripper_events(
                         &self.skill.gripper,
