@@ -61,8 +61,9 @@ VARIANTS = {
 }
 
 #: ``[gains]`` and ``[payload]`` of every trial: the controller's default gains (a stiffer
-#: posture pull, k_posture 6, drove the latched tube's left wrist roll unstable on some scenes:
-#: a watchdog fault on 19 of 25 trials at the demonstration's speed, 0 of 12 at the default 2)
+#: posture pull, k_posture 6, dragged the left wrist through its singularity fast enough for a
+#: watchdog fault on 19 of 25 trials at the demonstration's speed; none of the 75 refined trials
+#: of the benchmark at the default 2, see docs/playback.md)
 #: and the tubes' masses (what the grippers hold; the controller compensates them)
 TRIAL_GAINS: dict = {}
 TRIAL_PAYLOAD = {"left_mass": 0.15, "right_mass": 0.12}
