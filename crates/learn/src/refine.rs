@@ -18,6 +18,10 @@ use pbd_quat::{rotation_error, Quat};
 /// not a speed to play back).
 pub const FORWARD_MIN_NU: f64 = 0.1;
 
+/// An environment-stiffness sample counts only where the measured force along its axis is at
+/// least this [N] (the contact threshold of teach mode's estimator).
+pub const STIFFNESS_MIN_FORCE: f64 = 2.0;
+
 /// Environment stiffness above this [N/m] is fitted as this (the playback's target stiffness
 /// `kappa` is 1000 N/m by default: anything stiffer gives the stiffness floor of eq. 34).
 pub const STIFFNESS_FIT_MAX: f64 = 5000.0;
@@ -476,7 +480,8 @@ pub fn fill_nearest<T: Copy>(values: &[Option<T>]) -> Vec<Option<T>> {
 /// session) carry on; `nu` keeps the forward strokes only (`nu >= FORWARD_MIN_NU`: a stop or a backward stroke is a
 /// correction, not a speed to play back); where no session went, `nu` continues the nearest recorded speed (a
 /// skill must not stop where nobody pushed), the force and the environment stiffness are zero
-/// (no contact was seen there). The `W_a` schedule is derived from the absolute force
+/// (no contact was seen there); a stiffness sample counts only along axes whose measured force
+/// reaches [`STIFFNESS_MIN_FORCE`]. The `W_a` schedule is derived from the absolute force
 /// ([`w_a_schedule`], [`WaSettings::default`]); without an absolute contact it stays `None`.
 pub fn refined_skill(
     base: &Skill,
@@ -498,7 +503,27 @@ pub fn refined_skill(
         .collect();
     let nu = merged(&path.phases, &forward, &r.nu)?;
     let force = merged(&path.phases, &profiles.force, &r.force)?;
-    let stiffness = merged(&path.phases, &profiles.stiffness, &r.stiffness)?;
+    // an axis the environment does not push back along has no environment stiffness: the
+    // estimate there is what fast free-space pushes make of inertia and noise
+    let gated: Vec<Option<[f64; 6]>> = profiles
+        .stiffness
+        .iter()
+        .zip(&profiles.force)
+        .map(|(s, f)| {
+            s.map(|s| {
+                let f = f.unwrap_or([0.0; 12]);
+                std::array::from_fn(|i| {
+                    let axis = if i < 3 { i } else { 3 + i };
+                    if f[axis].abs() >= STIFFNESS_MIN_FORCE {
+                        s[i]
+                    } else {
+                        0.0
+                    }
+                })
+            })
+        })
+        .collect();
+    let stiffness = merged(&path.phases, &gated, &r.stiffness)?;
     let fitted_nu = fit_profile(&settings, &path.phases, &fill_nearest(&nu))?;
     let touched = force.iter().any(Option::is_some);
     let (fitted_force, fitted_stiffness) = if touched {
