@@ -5,7 +5,7 @@
 
 use pbd_learn::config::{default_urdf, load_model, ConfigSettings};
 use pbd_learn::pipeline::LearnSettings;
-use pbd_learn::refine::{refined_skill, NominalPath, Profiles, WaSettings, FORWARD_MIN_NU};
+use pbd_learn::refine::{refined_skill, NominalPath, Profiles, WaSettings};
 use pbd_learn::synth::{generate, SynthSettings};
 
 #[test]
@@ -59,7 +59,6 @@ fn profiles_keep_forward_speed_gated_stiffness_and_earlier_sessions() {
         "{:?}",
         at(&s1.refinement.nu, mid)
     );
-    assert!(FORWARD_MIN_NU > 0.0);
     // stiffness along relative x (5 N) kept, along relative y (0.5 N) gated to 0
     let sg = at(&s1.refinement.stiffness, q1);
     assert!((sg[3] - 800.0).abs() < 40.0 && sg[4].abs() < 40.0, "{sg:?}");
