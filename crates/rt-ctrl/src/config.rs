@@ -484,6 +484,19 @@ impl Default for TeachConfig {
     }
 }
 
+/// Each `(name, value, lo, hi)` of the table `table` finite and in `[lo, hi]`.
+fn in_ranges(table: &str, checks: &[(&str, f64, f64, f64)]) -> Result<(), ConfigError> {
+    for &(w, v, lo, hi) in checks {
+        if !(v.is_finite() && v >= lo && v <= hi) {
+            return Err(ConfigError::Invalid {
+                what: format!("{table}.{w}"),
+                reason: format!("must be in [{lo}, {hi}], got {v}"),
+            });
+        }
+    }
+    Ok(())
+}
+
 impl TeachConfig {
     fn validate(&self) -> Result<(), ConfigError> {
         let bad = |what: &str, reason: String| {
@@ -492,26 +505,25 @@ impl TeachConfig {
                 reason,
             })
         };
-        for (w, v, lo, hi) in [
-            ("approach_s", self.approach_s, 0.0, 60.0),
-            ("k_pos", self.k_pos, 1.0, 1e5),
-            ("k_rot", self.k_rot, 0.1, 1e4),
-            ("k1", self.k1, 0.0, 10.0),
-            ("k2", self.k2, 0.0, 10.0),
-            ("dead_band", self.dead_band, 0.0, 1.0),
-            ("nu_max", self.nu_max, 1e-3, 10.0),
-            ("turn_nu", self.turn_nu, 0.0, self.nu_max),
-            ("nu_filter_s", self.nu_filter_s, 0.0, 1.0),
-            ("zeta", self.zeta, 0.0, 1.0),
-            ("sample_rate", self.sample_rate, 10.0, 500.0),
-            ("tangent_min_step", self.tangent_min_step, 1e-6, 0.1),
-            ("alpha_s", self.alpha_s, 1e-6, 1.0),
-            ("contact_force", self.contact_force, 1e-3, 1e3),
-        ] {
-            if !(v.is_finite() && v >= lo && v <= hi) {
-                return bad(w, format!("must be in [{lo}, {hi}], got {v}"));
-            }
-        }
+        in_ranges(
+            "teach",
+            &[
+                ("approach_s", self.approach_s, 0.0, 60.0),
+                ("k_pos", self.k_pos, 1.0, 1e5),
+                ("k_rot", self.k_rot, 0.1, 1e4),
+                ("k1", self.k1, 0.0, 10.0),
+                ("k2", self.k2, 0.0, 10.0),
+                ("dead_band", self.dead_band, 0.0, 1.0),
+                ("nu_max", self.nu_max, 1e-3, 10.0),
+                ("turn_nu", self.turn_nu, 0.0, self.nu_max),
+                ("nu_filter_s", self.nu_filter_s, 0.0, 1.0),
+                ("zeta", self.zeta, 0.0, 1.0),
+                ("sample_rate", self.sample_rate, 10.0, 500.0),
+                ("tangent_min_step", self.tangent_min_step, 1e-6, 0.1),
+                ("alpha_s", self.alpha_s, 1e-6, 1.0),
+                ("contact_force", self.contact_force, 1e-3, 1e3),
+            ],
+        )?;
         if !(1..=4096).contains(&self.window) {
             return bad(
                 "window",
@@ -622,22 +634,21 @@ impl PlayConfig {
                 reason,
             })
         };
-        for (w, v, lo, hi) in [
-            ("move_speed", self.move_speed, 0.01, 2.0),
-            ("move_min_s", self.move_min_s, 0.1, 60.0),
-            ("settle_s", self.settle_s, 0.0, 10.0),
-            ("nu_scale", self.nu_scale, 1e-3, NU_SCALE_MAX),
-            ("nu_max", self.nu_max, 0.05, NU_SCALE_MAX),
-            ("nu_min", self.nu_min, 0.05, self.nu_max),
-            ("kappa", self.kappa, 1.0, 1e5),
-            ("floor", self.floor, 1e-3, self.kappa),
-            ("stiffness_filter_s", self.stiffness_filter_s, 0.0, 5.0),
-            ("k_rot", self.k_rot, 0.1, 1e4),
-        ] {
-            if !(v.is_finite() && v >= lo && v <= hi) {
-                return bad(w, format!("must be in [{lo}, {hi}], got {v}"));
-            }
-        }
+        in_ranges(
+            "play",
+            &[
+                ("move_speed", self.move_speed, 0.01, 2.0),
+                ("move_min_s", self.move_min_s, 0.1, 60.0),
+                ("settle_s", self.settle_s, 0.0, 10.0),
+                ("nu_scale", self.nu_scale, 1e-3, NU_SCALE_MAX),
+                ("nu_max", self.nu_max, 0.05, NU_SCALE_MAX),
+                ("nu_min", self.nu_min, 0.05, self.nu_max),
+                ("kappa", self.kappa, 1.0, 1e5),
+                ("floor", self.floor, 1e-3, self.kappa),
+                ("stiffness_filter_s", self.stiffness_filter_s, 0.0, 5.0),
+                ("k_rot", self.k_rot, 0.1, 1e4),
+            ],
+        )?;
         if let Some(i) = self
             .force_gain
             .iter()
