@@ -175,7 +175,6 @@ pub struct PlayStatus {
 pub struct Play {
     skill: PlaySkill,
     cfg: PlayConfig,
-    stage: Stage,
     mover: Joint,
     stage_ticks: u64,
     state: DmpState<BimanualSystem>,
@@ -190,7 +189,6 @@ pub struct Play {
     /// The stiffness filter starts at eq. 34's value.
     first_k: bool,
     nu: f64,
-    nu_scale: f64,
     /// Evaluation buffers of the phase signals (no allocation on the tick).
     scratch: Vec<f64>,
     sigma: [f64; 6],
@@ -228,7 +226,6 @@ impl Play {
         Play {
             skill,
             cfg: cfg.clone(),
-            stage: Stage::Move,
             mover: Joint::new(joint_kp, joint_kd, cfg.move_min_s, start_q),
             stage_ticks: 0,
             state,
@@ -241,7 +238,6 @@ impl Play {
             k_designed: [0.0; 6],
             first_k: true,
             nu: 0.0,
-            nu_scale: cfg.nu_scale,
             scratch: vec![0.0; n_basis],
             sigma: [0.0; 6],
             f_desired: Vector12::zeros(),
@@ -269,13 +265,11 @@ impl Play {
         if !(s.is_finite() && s > 0.0 && s <= NU_SCALE_MAX) {
             return false;
         }
-        self.nu_scale = s;
         self.status.nu_scale = s;
         true
     }
 
     fn set_stage(&mut self, stage: Stage) {
-        self.stage = stage;
         self.stage_ticks = 0;
         self.status.stage = stage;
     }
@@ -298,7 +292,7 @@ impl Play {
                 v[0].clamp(cfg.nu_min, cfg.nu_max)
             } else {
                 1.0
-            } * self.nu_scale;
+            } * self.status.nu_scale;
         if cfg.adapt_stiffness
             && Self::eval(&self.skill.stiffness, x, &mut self.scratch, &mut v[..6])
         {
@@ -386,7 +380,7 @@ impl Player for Play {
     /// hold or a mode switch) moves again if the skill had not started, else continues from
     /// the current phase.
     fn enter(&mut self, robot: &mut Robot, st: &PlantState) {
-        match self.stage {
+        match self.status.stage {
             Stage::Move | Stage::Settle => {
                 let span = (0..N_JOINTS)
                     .map(|i| (self.skill.start_q[i] - st.q[i]).abs())
@@ -410,14 +404,14 @@ impl Player for Play {
         events: &mut Events,
     ) -> bool {
         let dt = robot.dt;
-        match self.stage {
+        match self.status.stage {
             Stage::Move | Stage::Settle => {
                 let ok = self.mover.tick(robot, st, reference, events);
                 self.stage_ticks += 1;
                 let t = self.stage_ticks as f64 * dt;
-                if self.stage == Stage::Move && t >= self.mover.move_time {
+                if self.status.stage == Stage::Move && t >= self.mover.move_time {
                     self.set_stage(Stage::Settle);
-                } else if self.stage == Stage::Settle && t >= self.cfg.settle_s {
+                } else if self.status.stage == Stage::Settle && t >= self.cfg.settle_s {
                     self.set_stage(Stage::Skill);
                     self.first = true;
                     self.status.skill_start = st.sim_time;
@@ -444,7 +438,8 @@ impl Player for Play {
                     self.v_prev = self.target.velocity;
                     self.first = false;
                 }
-                if self.stage == Stage::Skill && self.state.phase() <= self.skill.dmp.final_phase()
+                if self.status.stage == Stage::Skill
+                    && self.state.phase() <= self.skill.dmp.final_phase()
                 {
                     self.set_stage(Stage::Done);
                     self.status.skill_end = st.sim_time;
