@@ -5,7 +5,7 @@ the plant draws a randomised scene from the trial's seed (:mod:`pbd_sim.randomis
 controller is not told), the controller moves the robot to the skill's initial configuration
 and plays the skill, and the plant ends the run a second after the release. Each trial is
 scored by the plant's ground truth (success: relative depth >= 90 % with <= 2 deg
-misalignment, the joined tube seated within 3 mm, no joint or torque limit exceeded) with the
+misalignment, the joined tube seated within 3 mm, no joint position, velocity or torque limit exceeded) with the
 peak contact forces of both insertions, the execution time (skill start to release, without
 the move to the initial configuration) and the faults. A trial whose processes die or time
 out is scored as a fault and the run goes on.
@@ -60,11 +60,8 @@ VARIANTS = {
                              "refined and adapted, at the demonstration's speed"),
 }
 
-#: ``[gains]`` and ``[payload]`` of every trial: the controller's default gains (a stiffer
-#: posture pull, k_posture 6, dragged the left wrist through its singularity fast enough for a
-#: watchdog fault on 19 of 25 trials at the demonstration's speed; none of the 75 refined trials
-#: of the benchmark at the default 2, see docs/playback.md)
-#: and the tubes' masses (what the grippers hold; the controller compensates them)
+#: ``[gains]`` and ``[payload]`` of every trial: the controller's default gains and the tubes'
+#: masses (what the grippers hold; the controller compensates them)
 TRIAL_GAINS: dict = {}
 TRIAL_PAYLOAD = {"left_mass": 0.15, "right_mass": 0.12}
 
@@ -161,7 +158,7 @@ def run_trial(binary: str, skill: str | pathlib.Path, seed: int, variant: str = 
         return _fault(variant, seed, f"exit {run.returncode}: {' | '.join(tail)}", wall)
     play_status = summary.get("play") or {}
     ins, seat, lim = gt["insertion"], gt["seat"], gt["limits"]
-    limits_ok = lim["joint_violations"] == 0 and lim["torque_violations"] == 0
+    limits_ok = all(lim[k] == 0 for k in ("joint_violations", "velocity_violations", "torque_violations"))
     fault = gt["error"] or (None if summary["faults"] == 0 else f"{summary['faults']} watchdog faults")
     success = bool(ins["success"] and seat["success"] and limits_ok and fault is None)
     return TrialResult(

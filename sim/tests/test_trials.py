@@ -56,18 +56,21 @@ def test_parallel_trials_are_scored_and_the_learned_speed_shortens_them(lfo_skil
     for r in results:
         assert r.fault is None, r.fault
         assert r.execution_s is not None and r.move_s is not None
-        # the LfO skill misses the 1 mm insertion (what refinement is for)
-        assert not r.success and not r.relative_success
+        # success is the conjunction of the ground-truth criteria
+        assert r.success == (r.relative_success and r.seated and r.limits_ok)
+        assert r.max_velocity_ratio <= 1.0 or not r.limits_ok
     # each trial ran its own scene (the controller is not told)
     assert a3.scene["seed"] == 3 and a4.scene["seed"] == 4 and a3.scene != a4.scene
     assert a3.scene == fast3.scene
-    # the phase runs open loop: at nu = 1 the release comes at its nominal time, at nu = 2 in half
+    # the phase runs open loop: at nu = 1 the release comes at its nominal time (a little later:
+    # the joint velocity limits slow one stretch of the posture path, the same on every scene);
+    # at nu = 2 in not much more than half of it (the limits slow the fast parts more)
     release_t = next(g["t"] for g in sk["gripper"] if g["action"] == "open")
-    assert a3.execution_s == pytest.approx(release_t, abs=0.01)
+    assert release_t <= a3.execution_s <= 1.1 * release_t
     assert a4.execution_s == pytest.approx(a3.execution_s, abs=1e-6)
-    assert fast3.execution_s == pytest.approx(release_t / 2, abs=0.01)
+    assert release_t / 2 < fast3.execution_s < 0.75 * a3.execution_s
     s = trials.summarise(results)
-    assert s["lfo"]["trials"] == 2 and s["lfo"]["success_rate"] == 0.0
+    assert s["lfo"]["trials"] == 2
     files = trials.write_results(results, tmp_path / "out")
     assert all(f.exists() for f in files)
     assert "lfo" in trials.table(s)

@@ -13,6 +13,17 @@
 //!   with the best worst-case joint-limit margin and manipulability (and a tracking error
 //!   within tolerance) wins.
 //!
+//! - *Alignments*: a redundant arm keeps full rank where two of its joint axes fall on one
+//!   line (the LWR's wrist at joint 6 = 0, elbow at joint 4 = 0, shoulder at joint 2 = 0), so
+//!   manipulability does not see it; but there the joints on either side turn against each
+//!   other at no cost to the task, and a controller that lets the redundancy drift takes the
+//!   other branch (half a turn of both). The joints whose neighbours can become collinear are
+//!   found from the model ([`alignments`]) and each report gives the closest approach
+//!   (`min_alignment_margin_deg`). The search does not forbid a crossing: the bimanual task of
+//!   the embedded demonstrations needs the left wrist to bend through its alignment (joint 6
+//!   from -1.2 to +1.35 rad; kept 2 deg away, no candidate tracks the task within 3 cm); a
+//!   playback follows the posture path through it (docs/playback.md).
+//!
 //! Manipulability is Yoshikawa's `w_i = sqrt(det(J_i J_i^T))` of each arm's 6 x n TCP
 //! Jacobian (torso included); the task's figure is the minimum over both arms and the path.
 
@@ -23,7 +34,7 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 use nalgebra::{DMatrix, DVector};
-use pbd_dualarm::{cooperative_jacobians, Data, Model, Pose};
+use pbd_dualarm::{cooperative_jacobians, Data, JointKind, Model, Pose};
 use pbd_quat::rotation_error;
 use serde::{Deserialize, Serialize};
 
@@ -103,6 +114,10 @@ pub struct PathReport {
     pub tightest_joint: String,
     /// Smallest arm manipulability over the task.
     pub min_manipulability: f64,
+    /// Smallest distance of an aligning joint from its aligning angles over the task (deg;
+    /// `None` when the model has no aligning joints or the report predates the figure).
+    #[serde(default)]
+    pub min_alignment_margin_deg: Option<f64>,
     /// Largest TCP position / orientation tracking error over the task.
     pub max_position_error: f64,
     pub max_orientation_error_deg: f64,
@@ -129,6 +144,104 @@ struct Ik<'a> {
     s: &'a ConfigSettings,
     lo: Vec<f64>,
     hi: Vec<f64>,
+    alignments: Vec<Alignment>,
+}
+
+/// A revolute joint whose neighbours on an arm's chain (the revolute dofs before and after
+/// it) have collinear axes at the joint angles `angles` (rad, ascending, within its range).
+/// The relative pose of the two neighbour axes depends on this joint's angle alone (a
+/// rotation about an axis keeps that axis' line in place), so the alignment is a property of
+/// the joint angle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Alignment {
+    pub dof: usize,
+    pub angles: Vec<f64>,
+}
+
+/// Distance of two axis lines from being the same line: the lines of dofs `a` and `b` of
+/// `arm` in Pluecker coordinates `(z, m = p x z)`, from the TCP Jacobian columns
+/// (`[z x (p_tcp - p); z]`, so `m = v - z x p_tcp`), compared up to the axes' sign.
+fn line_distance(data: &Data, arm: usize, a: usize, b: usize) -> f64 {
+    let j = &data.coop.j_tcp;
+    let p_tcp = data.coop.arm_pose[arm].p;
+    let line = |c: usize| {
+        let v = nalgebra::Vector3::new(j[(6 * arm, c)], j[(6 * arm + 1, c)], j[(6 * arm + 2, c)]);
+        let z = nalgebra::Vector3::new(
+            j[(6 * arm + 3, c)],
+            j[(6 * arm + 4, c)],
+            j[(6 * arm + 5, c)],
+        );
+        (z, v - z.cross(&p_tcp))
+    };
+    let ((za, ma), (zb, mb)) = (line(a), line(b));
+    ((za - zb).norm() + (ma - mb).norm()).min((za + zb).norm() + (ma + mb).norm())
+}
+
+/// The joints of both arms whose neighbouring axes can become collinear ([`Alignment`]),
+/// found by sweeping each joint over its range (unlimited joints over one turn) with the
+/// other joints at zero and refining the closest approaches.
+pub fn alignments(model: &Model) -> Result<Vec<Alignment>, LearnError> {
+    const SAMPLES: usize = 720;
+    let mut data = Data::new(model);
+    let mut q = vec![0.0; model.nv()];
+    let mut found: Vec<Alignment> = Vec::new();
+    for arm in 0..2 {
+        let chain: Vec<usize> = model.arms[arm]
+            .dofs
+            .iter()
+            .copied()
+            .filter(|&d| model.joints[d].kind == JointKind::Revolute)
+            .collect();
+        for w in chain.windows(3) {
+            let (a, c, b) = (w[0], w[1], w[2]);
+            if found.iter().any(|f| f.dof == c) {
+                continue;
+            }
+            let jc = &model.joints[c];
+            let (lo, hi) = if jc.limited {
+                (jc.lower, jc.upper)
+            } else {
+                (-std::f64::consts::PI, std::f64::consts::PI)
+            };
+            let mut distance = |x: f64| -> Result<f64, LearnError> {
+                q[c] = x;
+                cooperative_jacobians(model, &mut data, &q)?;
+                Ok(line_distance(&data, arm, a, b))
+            };
+            let step = (hi - lo) / SAMPLES as f64;
+            let d: Vec<f64> = (0..=SAMPLES)
+                .map(|k| distance(lo + step * k as f64))
+                .collect::<Result<_, _>>()?;
+            let mut angles = Vec::new();
+            for k in 0..=SAMPLES {
+                let left = if k > 0 { d[k - 1] } else { f64::INFINITY };
+                let right = if k < SAMPLES { d[k + 1] } else { f64::INFINITY };
+                if d[k] > left || d[k] > right || d[k] > 4.0 * step {
+                    continue;
+                }
+                // golden-section search on the bracket around the grid minimum
+                let (mut x0, mut x1) = (lo + step * (k as f64 - 1.0), lo + step * (k as f64 + 1.0));
+                let r = 0.5 * (5f64.sqrt() - 1.0);
+                for _ in 0..60 {
+                    let (u, v) = (x1 - r * (x1 - x0), x0 + r * (x1 - x0));
+                    if distance(u)? < distance(v)? {
+                        x1 = v;
+                    } else {
+                        x0 = u;
+                    }
+                }
+                let x = 0.5 * (x0 + x1);
+                if distance(x)? < 1e-6 && angles.last().is_none_or(|&l: &f64| x - l > step) {
+                    angles.push(x.clamp(lo, hi));
+                }
+            }
+            q[c] = 0.0;
+            if !angles.is_empty() {
+                found.push(Alignment { dof: c, angles });
+            }
+        }
+    }
+    Ok(found)
 }
 
 fn manipulability(j: &DMatrix<f64>) -> f64 {
@@ -142,7 +255,7 @@ fn manipulability(j: &DMatrix<f64>) -> f64 {
 }
 
 impl<'a> Ik<'a> {
-    fn new(model: &'a Model, s: &'a ConfigSettings) -> Self {
+    fn new(model: &'a Model, s: &'a ConfigSettings) -> Result<Self, LearnError> {
         let (lo, hi) = model
             .joints
             .iter()
@@ -154,13 +267,14 @@ impl<'a> Ik<'a> {
                 }
             })
             .unzip();
-        Ik {
+        Ok(Ik {
             model,
             data: Data::new(model),
             s,
             lo,
             hi,
-        }
+            alignments: alignments(model)?,
+        })
     }
 
     /// TCP errors `[dp1; dw1; dp2; dw2]` (weighted), the stacked Jacobian and the
@@ -290,6 +404,14 @@ impl<'a> Ik<'a> {
         }
     }
 
+    /// Smallest distance of an aligning joint from one of its aligning angles (rad).
+    fn alignment_margin(&self, q: &[f64]) -> Option<f64> {
+        self.alignments
+            .iter()
+            .flat_map(|al| al.angles.iter().map(|a| (q[al.dof] - a).abs()))
+            .reduce(f64::min)
+    }
+
     fn margin(&self, q: &[f64]) -> (f64, usize) {
         let mut best = (f64::INFINITY, 0);
         for (i, j) in self.model.joints.iter().enumerate() {
@@ -332,6 +454,7 @@ impl<'a> Ik<'a> {
             min_limit_margin_deg: f64::INFINITY,
             tightest_joint: String::new(),
             min_manipulability: f64::INFINITY,
+            min_alignment_margin_deg: None,
             max_position_error: 0.0,
             max_orientation_error_deg: 0.0,
             trajectory: Vec::with_capacity(path.len()),
@@ -349,6 +472,11 @@ impl<'a> Ik<'a> {
                 rep.tightest_joint = self.model.joints[jm].name.clone();
             }
             rep.min_manipulability = rep.min_manipulability.min(w);
+            if let Some(a) = self.alignment_margin(&q) {
+                let a = a.to_degrees();
+                rep.min_alignment_margin_deg =
+                    Some(rep.min_alignment_margin_deg.map_or(a, |m| m.min(a)));
+            }
             rep.max_position_error = rep.max_position_error.max(ep);
             rep.max_orientation_error_deg = rep.max_orientation_error_deg.max(eo.to_degrees());
             rep.trajectory.push(q.clone());
@@ -394,7 +522,7 @@ pub fn optimise(
             model.nv()
         )));
     }
-    let mut ik = Ik::new(model, settings);
+    let mut ik = Ik::new(model, settings)?;
     let naive = ik.run(&HOME_Q, path, Mode::Naive)?;
     let mut rng = Rng::new(12);
     let total = settings.torso_grid.len() * settings.seeds_per_torso;
@@ -460,7 +588,7 @@ pub fn track_from(
             q0.len()
         )));
     }
-    let mut ik = Ik::new(model, settings);
+    let mut ik = Ik::new(model, settings)?;
     ik.run(q0, path, if naive { Mode::Naive } else { Mode::Qp })
 }
 

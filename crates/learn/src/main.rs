@@ -237,6 +237,13 @@ fn summary(learned: &Learned, out: &Path, wall: f64) {
         ic.min_manipulability,
         ic.naive.min_manipulability
     );
+    let deg = |m: Option<f64>| m.map_or("-".to_string(), |m| format!("{m:.1}°"));
+    println!(
+        "{:<44} {:>12} {:>12}",
+        "closest approach to a joint-axis alignment",
+        deg(ic.min_alignment_margin_deg),
+        deg(ic.naive.min_alignment_margin_deg)
+    );
     println!(
         "{:<44} {:>10.1}mm {:>10.1}mm",
         "max TCP tracking error",

@@ -41,6 +41,10 @@ pub struct InitialConfiguration {
     pub tightest_joint: String,
     pub min_manipulability: f64,
     pub manipulability_threshold: f64,
+    /// Smallest distance of a shoulder, elbow or wrist alignment over the task (deg,
+    /// `crate::config::alignments`); absent in skills written before it existed.
+    #[serde(default)]
+    pub min_alignment_margin_deg: Option<f64>,
     pub max_position_error: f64,
     pub max_orientation_error_deg: f64,
     /// The same figures for the naive configuration (plant home pose, plain DLS).
@@ -78,6 +82,7 @@ impl InitialConfiguration {
             tightest_joint: r.chosen.tightest_joint.clone(),
             min_manipulability: r.chosen.min_manipulability,
             manipulability_threshold: s.manipulability_threshold,
+            min_alignment_margin_deg: r.chosen.min_alignment_margin_deg,
             max_position_error: r.chosen.max_position_error,
             max_orientation_error_deg: r.chosen.max_orientation_error_deg,
             naive: r.naive.clone(),

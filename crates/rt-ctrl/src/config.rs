@@ -297,6 +297,9 @@ pub struct GainsConfig {
     pub k_posture: f64,
     /// Joint armature [kg m^2] added to the model's inertia (the plant's rotor inertia).
     pub armature: f64,
+    /// Share of each joint's URDF velocity limit above which the Cartesian law brakes the
+    /// joint (a damper on the excess), 0.1..=1.
+    pub velocity_guard: f64,
 }
 
 impl Default for GainsConfig {
@@ -314,6 +317,7 @@ impl Default for GainsConfig {
             k_null: 10.0,
             k_posture: 2.0,
             armature: 0.01,
+            velocity_guard: 0.85,
         }
     }
 }
@@ -599,6 +603,15 @@ pub struct PlayConfig {
     /// force profile as `F_d` and the measured wrench as `F_e` (eq. 29), so the contact force
     /// settles at `F_d + K e / (1 + g)`.
     pub force_gain: [f64; 12],
+    /// Share of the joint velocity limits the posture path may use, (0, 1]: the played speed
+    /// is at most the `nu` at which the skill's posture path moves some joint at this share of
+    /// its URDF limit (see docs/playback.md).
+    pub velocity_fraction: f64,
+    /// Null-space posture gain of play mode, `qdot_0 = k_posture (q_posture(x) - q)` [1/s],
+    /// 0..=50. Stiffer than `gains.k_posture`: where the posture path turns a wrist through
+    /// its alignment (LWR joint 6 through 0), a loose pull lets the wrist take the other branch,
+    /// half a turn of joints 5 and 7 (see docs/playback.md).
+    pub k_posture: f64,
 }
 
 impl Default for PlayConfig {
@@ -619,6 +632,8 @@ impl Default for PlayConfig {
             k_rot: 60.0,
             w_a_schedule: true,
             force_gain: [0.0; 12],
+            velocity_fraction: 0.8,
+            k_posture: 8.0,
         }
     }
 }
@@ -647,6 +662,8 @@ impl PlayConfig {
                 ("floor", self.floor, 1e-3, self.kappa),
                 ("stiffness_filter_s", self.stiffness_filter_s, 0.0, 5.0),
                 ("k_rot", self.k_rot, 0.1, 1e4),
+                ("velocity_fraction", self.velocity_fraction, 0.01, 1.0),
+                ("k_posture", self.k_posture, 0.0, 50.0),
             ],
         )?;
         if let Some(i) = self
@@ -759,6 +776,7 @@ impl Config {
                 reason: format!("needs {N_JOINTS} finite joint positions"),
             });
         }
+        in_ranges("gains", &[("velocity_guard", g.velocity_guard, 0.1, 1.0)])?;
         if !(1..=100_000).contains(&g.damping_every_ticks) {
             return Err(ConfigError::Invalid {
                 what: "gains.damping_every_ticks".into(),

@@ -90,6 +90,8 @@ pub struct RunSummary {
     pub teach: Option<(crate::teach::TeachStatus, Option<Result<String, String>>)>,
     /// Play mode: progress at the end (stage, times of the skill's start, release and end).
     pub play: Option<crate::controller::PlayStatus>,
+    /// Ticks on which the velocity brake of the Cartesian law acted on some joint.
+    pub velocity_braked: u64,
 }
 
 impl RunSummary {
@@ -100,7 +102,7 @@ impl RunSummary {
             .as_ref()
             .map_or((0, 0), |l| (l.messages, l.dropped));
         format!(
-            "{{\"pbd_ctrl\":{{\"ticks\":{},\"ended_by\":\"{}\",\"faults\":{},\"compute\":{},\"jitter\":{},\"overruns\":{},\"wall_s\":{:.4},\"sim_s\":{:.4},\"realtime_factor\":{:.3},\"tracking_rms_mm\":{:.4},\"tracking_max_mm\":{:.4},\"plant_exit\":{},\"log_messages\":{},\"log_dropped\":{},\"sched_fifo\":{},\"mlockall\":{},\"script_done\":{},\"teach\":{},\"play\":{}}}}}",
+            "{{\"pbd_ctrl\":{{\"ticks\":{},\"ended_by\":\"{}\",\"faults\":{},\"compute\":{},\"jitter\":{},\"overruns\":{},\"wall_s\":{:.4},\"sim_s\":{:.4},\"realtime_factor\":{:.3},\"tracking_rms_mm\":{:.4},\"tracking_max_mm\":{:.4},\"plant_exit\":{},\"log_messages\":{},\"log_dropped\":{},\"sched_fifo\":{},\"mlockall\":{},\"script_done\":{},\"velocity_braked\":{},\"teach\":{},\"play\":{}}}}}",
             self.ticks,
             self.ended_by,
             self.faults,
@@ -118,6 +120,7 @@ impl RunSummary {
             self.realtime.as_ref().is_some_and(|r| r.fifo),
             self.realtime.as_ref().is_some_and(|r| r.locked),
             self.script_done,
+            self.velocity_braked,
             self.teach_json(),
             self.play_json(),
         )
@@ -648,6 +651,7 @@ pub fn run_loop(
         log,
         realtime,
         script_done: ctrl.script_progress().2,
+        velocity_braked: ctrl.velocity_braked(),
         teach,
         play: ctrl.play_status(),
     })

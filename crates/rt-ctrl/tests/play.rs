@@ -3,7 +3,8 @@
 //! skill with its learned `nu(x)` times the operator's `nu_scale`, the stiffness of eq. 33-34
 //! from the learned environment stiffness and the `W_a` schedule, allocation-free. A skill
 //! without refinement data plays with `nu = 1`, `K = kappa`, `W_a = I` and a warning; a skill
-//! for another robot is refused with the joints named.
+//! for another robot is refused with the joints named. The played speed keeps the posture path
+//! within a share of the joint velocity limits.
 
 use pbd_dmp::PhaseSignal;
 use pbd_dualarm::{Data, Model};
@@ -126,7 +127,7 @@ fn moves_to_the_start_then_plays_with_learned_speed_stiffness_and_w_a() {
     let settings = *skill.dmp.settings();
     // a refinement with constant profiles the outcome can be checked against (eq. 33-34):
     // Sigma_a = (0, 2000, 0) (stiffer than kappa: the floor), Sigma_r = (900, 0, 300)
-    skill.refinement.nu = Some(PhaseSignal::constant(&settings, &[2.0]).unwrap());
+    skill.refinement.nu = Some(PhaseSignal::constant(&settings, &[1.2]).unwrap());
     skill.refinement.stiffness =
         Some(PhaseSignal::constant(&settings, &[0.0, 2000.0, 0.0, 900.0, 0.0, 300.0]).unwrap());
     skill.refinement.w_a = Some(PhaseSignal::constant(&settings, &[0.5; 6]).unwrap());
@@ -173,9 +174,9 @@ fn moves_to_the_start_then_plays_with_learned_speed_stiffness_and_w_a() {
     assert!(peak >= 0.5 * 0.8, "the move used its speed: {peak}");
     let r = refs[started.0 + 200];
     assert!(r.phase < 1.0);
-    // nu = nu(x) * nu_scale = 2 * 0.75, later 2 * 0.25
-    assert!((r.nu - 1.5).abs() < 1e-9, "nu {}", r.nu);
-    assert!((refs[ticks - 1].nu - 0.5).abs() < 1e-9);
+    // nu = nu(x) * nu_scale = 1.2 * 0.75, later 1.2 * 0.25 (below the velocity limit)
+    assert!((r.nu - 0.9).abs() < 1e-9, "nu {}", r.nu);
+    assert!((refs[ticks - 1].nu - 0.3).abs() < 1e-9);
     assert!(events
         .iter()
         .any(|e| e.1 == EventKind::NuScale && e.2 == 0.25));
@@ -266,6 +267,8 @@ fn unrefined_skill_plays_plainly_with_a_warning_and_foreign_skill_is_refused() {
             "play.force_gain[11]",
         ),
         ("move_speed = 9.0", "play.move_speed"),
+        ("velocity_fraction = 0.0", "play.velocity_fraction"),
+        ("k_posture = -1.0", "play.k_posture"),
     ] {
         let e = Config::from_toml(&format!("[play]\n{bad}\n"), "t")
             .unwrap_err()
@@ -332,4 +335,70 @@ fn adapted_stiffness_follows_eq_34_through_its_filter() {
             filtered[k].1
         );
     }
+}
+
+#[test]
+fn the_played_speed_keeps_the_posture_path_within_the_velocity_limits() {
+    let model = model();
+    let mut skill = lfo_skill(&model);
+    let settings = *skill.dmp.settings();
+    // the operator wants three times the demonstration's speed everywhere
+    skill.refinement.nu = Some(PhaseSignal::constant(&settings, &[3.0]).unwrap());
+    let path = write(&skill, "fast.json");
+    let fraction = 0.5;
+    let text = format!(
+        "mode = \"play\"\n[play]\nskill = {path:?}\nmove_min_s = 0.2\nsettle_s = 0.0\nvelocity_fraction = {fraction}\n"
+    );
+    let mut ctrl = Controller::new(&Config::from_toml(&text, "test").unwrap()).unwrap();
+    // the oracle: on each stretch of the posture path, nu may be at most
+    // fraction * min_j v_j dt / |dq_j| with dt the nominal time between its phases (eq. 10)
+    let ic = &skill.initial_configuration;
+    let v: Vec<f64> = ic
+        .joint_names
+        .iter()
+        .map(|n| model.joints[model.joint_index(n).unwrap()].velocity)
+        .collect();
+    let (tau, alpha) = (skill.dmp.tau(), settings.alpha_x);
+    let time = |x: f64| tau / alpha * (1.0 / x).ln();
+    let bound = |x: f64| {
+        let k = ic
+            .posture_phases
+            .iter()
+            .position(|p| *p <= x)
+            .unwrap_or(1)
+            .max(1);
+        let dt = time(ic.posture_phases[k]) - time(ic.posture_phases[k - 1]);
+        (0..v.len())
+            .map(|j| fraction * v[j] * dt / (ic.posture[k][j] - ic.posture[k - 1][j]).abs())
+            .fold(f64::INFINITY, f64::min)
+    };
+    let q = start_q(&skill);
+    let run = run(&mut ctrl, &model, &q, (4.0 / DT) as usize, |_, _, _| {});
+    assert_eq!(run.allocs, 0);
+    let played: Vec<(f64, f64)> = run
+        .refs
+        .iter()
+        .filter(|r| r.phase < 1.0)
+        .map(|r| (r.phase, r.nu))
+        .collect();
+    assert!(played.len() > 1000);
+    let mut limited = 0;
+    // a tick's nu is chosen at the phase the tick starts from (the previous sample's)
+    for w in played.windows(2) {
+        let (x, nu) = (w[0].0, w[1].1);
+        assert!(
+            nu <= bound(x) + 1e-9,
+            "nu {nu} at phase {x} above {}",
+            bound(x)
+        );
+        assert!(nu <= 3.0 + 1e-12);
+        limited += usize::from(nu < 3.0 - 1e-9);
+    }
+    assert!(limited > 100, "the limit never acted ({limited} ticks)");
+    // no step in the speed: the limit changes by at most SPEED_LIMIT_SLEW per nominal second
+    let jump = played
+        .windows(2)
+        .map(|w| (w[1].1 - w[0].1).abs())
+        .fold(0.0f64, f64::max);
+    assert!(jump < 0.01, "nu jumped by {jump} in one tick");
 }

@@ -31,26 +31,103 @@ pub struct PosturePath {
     /// Decreasing phases.
     pub phases: Vec<f64>,
     pub q: Vec<[f64; N_JOINTS]>,
+    /// The largest speed scale `nu` at each sample ([`PosturePath::limit_speed`]); empty:
+    /// unlimited.
+    pub speed_limit: Vec<f64>,
 }
 
+/// How fast the speed limit of a posture path may change along it [1/s of nominal time]: a
+/// slower stretch ahead lowers the limit this gradually before it, so `nu` never steps.
+pub const SPEED_LIMIT_SLEW: f64 = 2.0;
+
 impl PosturePath {
-    /// The posture at phase `x` (linear between the samples, held beyond them) into `out`.
-    pub(super) fn at(&self, x: f64, out: &mut [f64; N_JOINTS]) {
+    /// The samples around phase `x` and the share `u` of the way between them (the same
+    /// sample twice, `u = 0`, beyond the ends); `None` when empty.
+    fn locate(&self, x: f64) -> Option<(usize, usize, f64)> {
         let n = self.phases.len();
         if n == 0 {
-            return;
+            return None;
         }
         // phases decrease: the first sample at or below x
         let k = self.phases.partition_point(|p| *p > x);
         if k == 0 || k == n {
-            *out = self.q[k.min(n - 1)];
-            return;
+            let k = k.min(n - 1);
+            return Some((k, k, 0.0));
         }
         let (x0, x1) = (self.phases[k - 1], self.phases[k]);
         let u = if x0 > x1 { (x0 - x) / (x0 - x1) } else { 0.0 };
-        for i in 0..N_JOINTS {
-            out[i] = self.q[k - 1][i] + (self.q[k][i] - self.q[k - 1][i]) * u;
+        Some((k - 1, k, u))
+    }
+
+    /// The posture at phase `x` (linear between the samples, held beyond them) into `out`.
+    pub(super) fn at(&self, x: f64, out: &mut [f64; N_JOINTS]) {
+        if let Some((a, b, u)) = self.locate(x) {
+            for i in 0..N_JOINTS {
+                out[i] = self.q[a][i] + (self.q[b][i] - self.q[a][i]) * u;
+            }
         }
+    }
+
+    /// The speed limit at phase `x` (linear between the samples; infinite without a limit).
+    pub(super) fn speed_limit_at(&self, x: f64) -> f64 {
+        match self.locate(x) {
+            Some((a, b, u)) if !self.speed_limit.is_empty() => {
+                self.speed_limit[a] + (self.speed_limit[b] - self.speed_limit[a]) * u
+            }
+            _ => f64::INFINITY,
+        }
+    }
+
+    /// Off the loop: the speed limits for a DMP of duration `tau` and phase rate `alpha_x`
+    /// (eq. 10: phase `x` is reached at nominal time `tau / alpha_x ln(1 / x)`) and the joint
+    /// velocity limits `v_max` (wire order). Between two samples the path moves joint `j` by
+    /// `dq_j` in the nominal time `dt`; played at `nu` that is the speed `nu |dq_j| / dt`, so
+    /// the stretch allows `nu <= fraction min_j v_j dt / |dq_j|`. A sample takes the lower
+    /// limit of its two stretches, then the limits are lowered so that they change by at most
+    /// [`SPEED_LIMIT_SLEW`] per nominal second.
+    pub(super) fn limit_speed(
+        &mut self,
+        tau: f64,
+        alpha_x: f64,
+        v_max: &[f64; N_JOINTS],
+        fraction: f64,
+    ) {
+        let n = self.phases.len();
+        if n < 2 {
+            self.speed_limit.clear();
+            return;
+        }
+        let time = |x: f64| tau / alpha_x * (1.0 / x.max(1e-12)).ln();
+        let stretch: Vec<f64> = (0..n - 1)
+            .map(|k| {
+                let dt = time(self.phases[k + 1]) - time(self.phases[k]);
+                (0..N_JOINTS)
+                    .map(|j| {
+                        let dq = (self.q[k + 1][j] - self.q[k][j]).abs();
+                        if dq > 0.0 {
+                            fraction * v_max[j] * dt / dq
+                        } else {
+                            f64::INFINITY
+                        }
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
+        let mut limit: Vec<f64> = (0..n)
+            .map(|k| {
+                let before = if k > 0 { stretch[k - 1] } else { f64::INFINITY };
+                before.min(stretch.get(k).copied().unwrap_or(f64::INFINITY))
+            })
+            .collect();
+        for k in 0..n - 1 {
+            let step = SPEED_LIMIT_SLEW * (time(self.phases[k + 1]) - time(self.phases[k]));
+            limit[k + 1] = limit[k + 1].min(limit[k] + step);
+        }
+        for k in (0..n - 1).rev() {
+            let step = SPEED_LIMIT_SLEW * (time(self.phases[k + 1]) - time(self.phases[k]));
+            limit[k] = limit[k].min(limit[k + 1] + step);
+        }
+        self.speed_limit = limit;
     }
 }
 
@@ -86,6 +163,7 @@ pub(super) fn posture_path(
         );
     }
     Ok(PosturePath {
+        speed_limit: Vec::new(),
         phases: ic.posture_phases.clone(),
         q: ic
             .posture

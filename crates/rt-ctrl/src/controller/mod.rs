@@ -371,6 +371,7 @@ impl Controller {
             [p.left_mass, p.right_mass],
             [Vector3::from(p.left_com), Vector3::from(p.right_com)],
             sensors,
+            cfg.gains.velocity_guard,
         );
         Ok(Controller {
             robot,
@@ -495,6 +496,11 @@ impl Controller {
     }
 
     /// Play-mode progress, if play mode is set up.
+    /// Ticks on which the velocity brake of the Cartesian law acted (`gains.velocity_guard`).
+    pub fn velocity_braked(&self) -> u64 {
+        self.robot.velocity_braked
+    }
+
     pub fn play_status(&self) -> Option<PlayStatus> {
         self.players.play.as_ref().map(|p| p.status())
     }

@@ -7,7 +7,9 @@
 //! - the absolute-task weight `W_a(x)` of the skill's schedule (`refinement.w_a`, eq. 28-32);
 //! - optional force feedback `K_f (F_d(x) - F_e)` per axis with the learned force profile as
 //!   `F_d` (eq. 29; off by default);
-//! - the skill's gripper events and its posture path in the null space (as mode `dmp`).
+//! - the skill's gripper events and its posture path in the null space (as mode `dmp`);
+//! - the speed never above what keeps the posture path within `velocity_fraction` of the
+//!   joint velocity limits ([`PosturePath::limit_speed`]), whatever `nu(x)` and `nu_scale` ask.
 //!
 //! At the end of the phase it holds the skill's final pose. A skill without refinement data
 //! plays at `nu = 1` with `K = kappa` and `W_a = I` (a warning at load).
@@ -20,7 +22,7 @@ use pbd_learn::Skill;
 use super::dmp::{
     dmp_state_reference, give_gripper_events, gripper_steps, posture_path, GripperStep, PosturePath,
 };
-use super::robot::{DampingSchedule, Robot};
+use super::robot::{DampingSchedule, OwnLaw, Robot};
 use super::simple::Joint;
 use super::{Events, Player, WIRE_JOINTS};
 use crate::config::{PlayConfig, NU_SCALE_MAX};
@@ -201,7 +203,7 @@ pub struct Play {
 impl Play {
     /// Off the loop: the skill, the configuration, the law's gains (`k_null`, damping ratio).
     pub fn new(
-        skill: PlaySkill,
+        mut skill: PlaySkill,
         cfg: &PlayConfig,
         model: &Model,
         joint_kp: f64,
@@ -221,6 +223,15 @@ impl Play {
             .filter_map(|s| s.as_ref().map(PhaseSignal::n_basis))
             .max()
             .unwrap_or(0);
+        let v_max: [f64; N_JOINTS] = std::array::from_fn(|i| {
+            model
+                .joint_index(WIRE_JOINTS[i])
+                .map_or(f64::INFINITY, |k| model.joints[k].velocity)
+        });
+        let (tau, alpha_x) = (skill.dmp.tau(), skill.dmp.settings().alpha_x);
+        skill
+            .posture
+            .limit_speed(tau, alpha_x, &v_max, cfg.velocity_fraction);
         let state = skill.dmp.start_state();
         let start_q = skill.start_q;
         Play {
@@ -293,6 +304,7 @@ impl Play {
             } else {
                 1.0
             } * self.status.nu_scale;
+        self.nu = self.nu.min(self.skill.posture.speed_limit_at(x));
         if cfg.adapt_stiffness
             && Self::eval(&self.skill.stiffness, x, &mut self.scratch, &mut v[..6])
         {
@@ -359,13 +371,12 @@ impl Play {
             self.f_fed_measured[i] = if on { f_e[i] } else { 0.0 };
         }
         let forces = fed.then_some((&self.f_fed_desired, &self.f_fed_measured));
-        let ok = robot.impedance(
-            st,
-            &self.target,
-            Some((&mut self.gains, &mut self.damping)),
-            forces,
-            reference,
-        );
+        let law = OwnLaw {
+            gains: &mut self.gains,
+            damping: &mut self.damping,
+            k_posture: self.cfg.k_posture,
+        };
+        let ok = robot.impedance(st, &self.target, Some(law), forces, reference);
         reference.f_measured.copy_from_slice(f_e.as_slice());
         reference
             .f_desired

@@ -49,6 +49,17 @@ impl DampingSchedule {
     }
 }
 
+/// A player's own law (instead of the robot's `gains`, `damping` and `k_posture`): its
+/// gains, their damping schedule and its null-space posture gain [1/s].
+pub struct OwnLaw<'a> {
+    pub gains: &'a mut ControlGains,
+    pub damping: &'a mut DampingSchedule,
+    pub k_posture: f64,
+}
+
+/// Share of a joint's speed beyond its guard that the velocity brake takes out per tick.
+const VELOCITY_BRAKE: f64 = 0.3;
+
 /// The robot as the players see it. Nothing here allocates after [`Robot::new`].
 pub struct Robot {
     pub model: Model,
@@ -75,6 +86,11 @@ pub struct Robot {
     pub sensors: [usize; 2],
     /// Commanded torques (wire order), before saturation.
     pub tau: [f64; N_JOINTS],
+    /// Joint speeds above which the velocity brake of the Cartesian law acts (wire order,
+    /// `gains.velocity_guard` times the URDF velocity limits) [rad/s].
+    pub velocity_guard: [f64; N_JOINTS],
+    /// Ticks on which the brake acted on some joint (the run summary's `velocity_braked`).
+    pub velocity_braked: u64,
     // state and scratch in model order
     q: Vec<f64>,
     qd: Vec<f64>,
@@ -96,8 +112,10 @@ impl Robot {
         payload_mass: [f64; 2],
         payload_com: [Vector3<f64>; 2],
         sensors: [usize; 2],
+        velocity_guard: f64,
     ) -> Self {
         let n = model.nv();
+        let guard = std::array::from_fn(|i| velocity_guard * model.joints[perm[i]].velocity);
         Robot {
             data: Data::new(&model),
             model,
@@ -114,6 +132,8 @@ impl Robot {
             payload_com,
             sensors,
             tau: [0.0; N_JOINTS],
+            velocity_guard: guard,
+            velocity_braked: 0,
             q: vec![0.0; n],
             qd: vec![0.0; n],
             qd0: vec![0.0; n],
@@ -199,6 +219,24 @@ impl Robot {
         force_map(&a1, &a2, &f_tcp)
     }
 
+    /// The velocity brake: a joint faster than its guard gets the damping torque
+    /// `-VELOCITY_BRAKE H_ii / dt (|qdot| - guard) sign(qdot)`, which takes that share of the
+    /// excess out per tick (a task the arm can only follow by outrunning a joint's limit, such
+    /// as a wrist turning through its alignment, then lags instead; see docs/playback.md).
+    fn brake_velocity(&mut self, st: &PlantState) {
+        let mut braked = false;
+        for i in 0..N_JOINTS {
+            let excess = st.qdot[i].abs() - self.velocity_guard[i];
+            if excess > 0.0 {
+                let c = self.perm[i];
+                let gain = VELOCITY_BRAKE * self.data.mass_matrix[(c, c)] / self.dt;
+                self.tau[i] -= gain * excess * st.qdot[i].signum();
+                braked = true;
+            }
+        }
+        self.velocity_braked += u64::from(braked);
+    }
+
     /// Gravity (and payload) compensation at `q` plus joint damping: hold and safe hold.
     pub fn hold(&mut self, q: &[f64; N_JOINTS], qdot: &[f64; N_JOINTS], gripper: [u64; 2]) {
         self.load_state(q, qdot);
@@ -208,8 +246,9 @@ impl Robot {
         }
     }
 
-    /// The bi-manual impedance law (eq. 28-32) tracking `target` with `gains` and their
-    /// damping schedule (the robot's own when `None`), the null space pulled towards `null_q`;
+    /// The bi-manual impedance law (eq. 28-32) tracking `target` with the player's own `law`
+    /// (the robot's gains, damping and posture gain when `None`), the null space pulled
+    /// towards `null_q`;
     /// `forces` = (`F_d`, `F_e`) of eq. 29 (zero when `None`: pure impedance); payload
     /// compensation; fills the Cartesian part of `reference` (reference arm positions, the
     /// nominal cooperative pose, stiffness, `W_a`, tracking error). `false` when the law
@@ -218,17 +257,17 @@ impl Robot {
         &mut self,
         st: &PlantState,
         target: &Reference,
-        gains: Option<(&mut ControlGains, &mut DampingSchedule)>,
+        law: Option<OwnLaw<'_>>,
         forces: Option<(&Vector12, &Vector12)>,
         reference: &mut ReferenceSample,
     ) -> bool {
-        for i in 0..N_JOINTS {
-            self.qd0[self.perm[i]] = self.k_posture * (self.null_q[i] - st.q[i]);
-        }
-        let (gains, schedule) = match gains {
-            Some((g, s)) => (g, s),
-            None => (&mut self.gains, &mut self.damping),
+        let (gains, schedule, k_posture) = match law {
+            Some(l) => (l.gains, l.damping, l.k_posture),
+            None => (&mut self.gains, &mut self.damping, self.k_posture),
         };
+        for i in 0..N_JOINTS {
+            self.qd0[self.perm[i]] = k_posture * (self.null_q[i] - st.q[i]);
+        }
         schedule.before(gains);
         let (f_desired, f_measured) = forces.unwrap_or((&self.zero12, &self.zero12));
         let input = ControlInput {
@@ -252,6 +291,7 @@ impl Robot {
         let w: Vector6<f64> = gains.w_a;
         reference.w_a = w.into();
         self.add_payload(st.gripper_state);
+        self.brake_velocity(st);
         let (a, b) = pbd_dualarm::arms_from_absolute_relative(&target.pose);
         reference.ref_left = a.p.into();
         reference.ref_right = b.p.into();
@@ -265,5 +305,76 @@ impl Robot {
         reference.relative_position = pose.p_r.into();
         reference.relative_orientation = pose.q_r.to_array();
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::{DEFAULT_URDF, WIRE_JOINTS};
+
+    #[test]
+    fn a_joint_faster_than_its_guard_is_braked() {
+        let model = Model::from_urdf_str(DEFAULT_URDF, "left_tcp", "right_tcp")
+            .unwrap()
+            .with_armature(0.01)
+            .unwrap();
+        let perm: [usize; N_JOINTS] =
+            std::array::from_fn(|i| model.joint_index(WIRE_JOINTS[i]).unwrap());
+        let gains = ControlGains::diagonal(&model, 1000.0, 60.0, 10.0);
+        let dt = 5e-4;
+        let mut robot = Robot::new(
+            model,
+            gains,
+            DampingSchedule::new(1.0, 1),
+            dt,
+            perm,
+            [100.0; N_JOINTS],
+            2.0,
+            2.0,
+            [0.0; 2],
+            [Vector3::zeros(); 2],
+            [0, 0],
+            0.85,
+        );
+        let q = [0.3; N_JOINTS];
+        let mut model_q = vec![0.0; robot.model.nv()];
+        for i in 0..N_JOINTS {
+            model_q[perm[i]] = q[i];
+        }
+        pbd_dualarm::crba(&robot.model, &mut robot.data, &model_q).unwrap();
+        let limits: Vec<f64> = perm
+            .iter()
+            .map(|&c| robot.model.joints[c].velocity)
+            .collect();
+        let limit = |i: usize| limits[i];
+        let mut st = PlantState {
+            q,
+            ..Default::default()
+        };
+        // joint 6 (left_joint_6) 1.5 times over its limit, backwards; joint 3 below its guard
+        st.qdot[6] = -1.5 * limit(6);
+        st.qdot[3] = 0.8 * limit(3);
+        robot.tau = [0.0; N_JOINTS];
+        robot.brake_velocity(&st);
+        let h = robot.data.mass_matrix[(perm[6], perm[6])];
+        let want = 0.3 * h / dt * (1.5 - 0.85) * limit(6);
+        assert!(
+            (robot.tau[6] - want).abs() < 1e-9 * want,
+            "{} vs {want}",
+            robot.tau[6]
+        );
+        assert!(robot
+            .tau
+            .iter()
+            .enumerate()
+            .all(|(i, t)| i == 6 || *t == 0.0));
+        assert_eq!(robot.velocity_braked, 1);
+        // below every guard: nothing, and the count stays
+        st.qdot[6] = 0.84 * limit(6);
+        robot.tau = [0.0; N_JOINTS];
+        robot.brake_velocity(&st);
+        assert_eq!(robot.tau, [0.0; N_JOINTS]);
+        assert_eq!(robot.velocity_braked, 1);
     }
 }

@@ -4,7 +4,7 @@
 
 use pbd_dualarm::ControlGains;
 
-use super::robot::{DampingSchedule, Robot};
+use super::robot::{DampingSchedule, OwnLaw, Robot};
 use super::{Events, Player};
 use crate::logger::{EventKind, ReferenceSample};
 use crate::teach::{Teach, WorkerReport};
@@ -61,13 +61,13 @@ impl Player for TeachPlayer {
         reference.nu = status.nu;
         reference.cycle = u64::from(status.cycle);
         reference.direction = f64::from(status.direction);
-        if !robot.impedance(
-            st,
-            &target,
-            Some((&mut self.gains, &mut self.damping)),
-            None,
-            reference,
-        ) {
+        let k_posture = robot.k_posture;
+        let law = OwnLaw {
+            gains: &mut self.gains,
+            damping: &mut self.damping,
+            k_posture,
+        };
+        if !robot.impedance(st, &target, Some(law), None, reference) {
             return false;
         }
         // after the law: the push, the wrenches, the recording (see crate::teach)
