@@ -12,9 +12,10 @@ checked against the calibration fixture's known springs.
    series): the slope of the plate's contact force over the true `p_a` while pressed (for a
    spring `k` on one hand while the other stands still that is `2 k` minus the series
    compliance; both are printed). `stiffness_error` is the relative error of the estimate
-   (median while the push loads the contact, 30-95 % of the peak force: a static press carries
-   no slope information), `stiffness_settle_ms` the time from contact (measured force > 2 N)
-   until it stays within 10 % for the rest of the loading.
+   (median while the push loads the contact: from 30 % of the peak force until the force first
+   reaches 95 % of it; a static press carries no slope information, the release is no
+   loading), `stiffness_settle_ms` the time from contact (measured force > 2 N) until it stays
+   within 10 % for the rest of the loading.
 2. **Refinement** over the seeds: the LfO skill of each synthetic demonstration set, the
    teaching session of `examples/demo_teach.py`, the refined skill played autonomously;
    reports passes, cycles, teaching time (simulated), success, path error at both insertion
@@ -145,14 +146,18 @@ def fixture_run(a, out: pathlib.Path, base_skill: pathlib.Path, k: float, paced:
     # there, which is what a least-squares stiffness needs (a static press carries no
     # information about the slope)
     peak = force.max()
-    loading = np.nonzero((force > 0.3 * peak) & (force < 0.95 * peak) & (np.arange(len(tt)) > c0))[0]
+    top = c0 + int(np.argmax(force[c0:] >= 0.95 * peak))  # the rise ends (the release is no loading)
+    idx = np.arange(len(tt))
+    loading = np.nonzero((force > 0.3 * peak) & (idx > c0) & (idx < top))[0]
     last = loading[-1]
     est = float(np.median(sig[loading, 1]))
     err = abs(est - slope) / slope
-    rel = np.abs(sig[c0:last + 1, 1] - slope) / slope
+    # settled: from the first loading sample after which every loading sample is within 10 %
+    # (the static press after the loading carries no slope information and is not scored)
+    rel = np.abs(sig[loading, 1] - slope) / slope
     outside = np.nonzero(rel > 0.10)[0]
     settle = (outside[-1] + 1) if outside.size else 0
-    settle_ms = (tt[c0 + settle] - tt[c0]) * 1e3 if c0 + settle <= last else float("inf")
+    settle_ms = (tt[loading[settle]] - tt[c0]) * 1e3 if settle < loading.size else float("inf")
     return {"k": k, "sigma_a_y": est, "effective_truth": float(slope), "spring_only": 2.0 * k, "error": err,
             "settle_ms": settle_ms, "contact": True, "peak_force_n": float(force.max()),
             "plate_travel_mm": 1e3 * float(tr["displacement"].max())}
