@@ -355,6 +355,32 @@ def test_sigterm_finalises_log_and_reaps_plant_sigkill_leaves_no_orphan(pbd_ctrl
     assert '"ended_by":"plant-finished"' in c.stdout
 
 
+def test_sigterm_and_sigint_end_the_daemon_within_a_second(pbd_ctrl, prefix, tmp_path):
+    """A termination request is seen on the tick it arrives (the loop reads the handler's flag
+    every tick), lockstep and paced, whenever it comes: each try ends with ``signal`` within
+    1 s, the plant reaped."""
+    import random
+
+    rng = random.Random(7)
+    took = []
+    for k in range(8):
+        paced = k % 4 == 3
+        args = [pbd_ctrl, "run", "--mode", "hold", "--duration", "60", "--prefix", f"{prefix}-sig{k}",
+                "--log", str(tmp_path / f"sig{k}.mcap"), *(["--paced"] if paced else [])]
+        p = subprocess.Popen(args, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        pid = _plant_pid(p)
+        time.sleep(1.0 + rng.random())
+        t0 = time.monotonic()
+        p.send_signal(signal.SIGTERM if k % 2 == 0 else signal.SIGINT)
+        out, err = p.communicate(timeout=20)
+        took.append(time.monotonic() - t0)
+        assert p.returncode == 0 and '"ended_by":"signal"' in out, (out, err)
+        assert not _alive(pid), "plant left running"
+        assert len(pbd_log.read_mcap(str(tmp_path / f"sig{k}.mcap"))["/pbd/state"]["seq"]) > 100
+    print("signal to exit [s]:", [round(t, 3) for t in took])
+    assert max(took) < 1.0, took
+
+
 def test_paced_mode_falls_back_cleanly_without_privileges(pbd_ctrl, prefix, tmp_path):
     """--paced without CAP_SYS_NICE / CAP_IPC_LOCK: clear warnings, normal scheduling, the run
     completes at ~2 kHz wall clock with jitter and overruns reported."""

@@ -326,13 +326,13 @@ impl Default for GainsConfig {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PayloadConfig {
-    /// Mass in the left hand [kg].
+    /// Mass in the left hand [kg], 0..=[`PAYLOAD_MASS_MAX`].
     pub left_mass: f64,
-    /// Its centre of mass in the left TCP frame [m].
+    /// Its centre of mass in the left TCP frame [m], within [`PAYLOAD_COM_MAX`].
     pub left_com: [f64; 3],
-    /// Mass in the right hand [kg].
+    /// Mass in the right hand [kg], 0..=[`PAYLOAD_MASS_MAX`].
     pub right_mass: f64,
-    /// Its centre of mass in the right TCP frame [m].
+    /// Its centre of mass in the right TCP frame [m], within [`PAYLOAD_COM_MAX`].
     pub right_com: [f64; 3],
     /// The wrist F/T sensor frames (left, right) of the URDF whose readings teach and play
     /// mode map to task wrenches (eq. 21-24), the payload's weight removed.
@@ -370,13 +370,15 @@ pub struct Segment {
     pub right_quat: Option<[f64; 4]>,
     /// Gripper commands at the segment's start (0 open, 1 closed), or keep.
     pub gripper: Option<[u64; 2]>,
-    /// Payload masses (left, right) from this segment on [kg], or keep.
+    /// Payload masses (left, right) from this segment on [kg], 0..=[`PAYLOAD_MASS_MAX`], or
+    /// keep.
     pub payload_mass: Option<[f64; 2]>,
-    /// Payload centre of mass of the left hand in its TCP frame, or keep.
+    /// Payload centre of mass of the left hand in its TCP frame [m], within
+    /// [`PAYLOAD_COM_MAX`], or keep.
     pub left_com: Option<[f64; 3]>,
-    /// Translational stiffness from this segment on, or keep.
+    /// Translational stiffness from this segment on [N/m], 1..=1e5, or keep.
     pub k_pos: Option<f64>,
-    /// Rotational stiffness from this segment on, or keep.
+    /// Rotational stiffness from this segment on [N m/rad], 0.1..=1e4, or keep.
     pub k_rot: Option<f64>,
     /// Null-space posture target (15 joint positions, wire order) reached at the segment's
     /// end (minimum-jerk from the previous one), or keep. Steers the redundancy (e.g. to an
@@ -486,6 +488,23 @@ impl Default for TeachConfig {
             contact_force: 2.0,
         }
     }
+}
+
+/// Largest payload mass per hand [kg] (`[payload]`, script segments).
+pub const PAYLOAD_MASS_MAX: f64 = 50.0;
+/// Largest distance of a payload's centre of mass from its TCP [m].
+pub const PAYLOAD_COM_MAX: f64 = 1.0;
+
+/// A payload centre of mass: finite and within [`PAYLOAD_COM_MAX`] of the TCP.
+fn check_com(what: &str, c: &[f64; 3]) -> Result<(), ConfigError> {
+    let n = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+    if !(n.is_finite() && n <= PAYLOAD_COM_MAX) {
+        return Err(ConfigError::Invalid {
+            what: what.into(),
+            reason: format!("must be finite and within {PAYLOAD_COM_MAX} m of the TCP, got {c:?}"),
+        });
+    }
+    Ok(())
 }
 
 /// Each `(name, value, lo, hi)` of the table `table` finite and in `[lo, hi]`.
@@ -777,6 +796,16 @@ impl Config {
             });
         }
         in_ranges("gains", &[("velocity_guard", g.velocity_guard, 0.1, 1.0)])?;
+        let p = &self.payload;
+        in_ranges(
+            "payload",
+            &[
+                ("left_mass", p.left_mass, 0.0, PAYLOAD_MASS_MAX),
+                ("right_mass", p.right_mass, 0.0, PAYLOAD_MASS_MAX),
+            ],
+        )?;
+        check_com("payload.left_com", &p.left_com)?;
+        check_com("payload.right_com", &p.right_com)?;
         if !(1..=100_000).contains(&g.damping_every_ticks) {
             return Err(ConfigError::Invalid {
                 what: "gains.damping_every_ticks".into(),
@@ -826,17 +855,27 @@ impl Config {
                     });
                 }
             }
-            let vals = s
-                .left_pos
-                .iter()
-                .chain(s.right_pos.iter())
-                .flatten()
-                .chain(s.payload_mass.iter().flatten());
+            let vals = s.left_pos.iter().chain(s.right_pos.iter()).flatten();
             if vals.clone().any(|x| !x.is_finite()) {
                 return Err(ConfigError::Invalid {
                     what: what("pos"),
                     reason: "non-finite value".into(),
                 });
+            }
+            let mut ranges = Vec::new();
+            if let Some(m) = s.payload_mass {
+                ranges.push(("payload_mass[0]", m[0], 0.0, PAYLOAD_MASS_MAX));
+                ranges.push(("payload_mass[1]", m[1], 0.0, PAYLOAD_MASS_MAX));
+            }
+            if let Some(k) = s.k_pos {
+                ranges.push(("k_pos", k, 1.0, 1e5));
+            }
+            if let Some(k) = s.k_rot {
+                ranges.push(("k_rot", k, 0.1, 1e4));
+            }
+            in_ranges(&format!("script[{i}]"), &ranges)?;
+            if let Some(c) = s.left_com {
+                check_com(&what("left_com"), &c)?;
             }
             if let Some(p) = &s.posture {
                 if p.len() != N_JOINTS || p.iter().any(|x| !x.is_finite()) {

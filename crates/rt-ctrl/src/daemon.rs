@@ -307,6 +307,7 @@ impl Loop {
                         | EventKind::WrongSequence
                         | EventKind::BadState
                         | EventKind::PlantLost
+                        | EventKind::CommandFault
                 ) {
                     self.faults += 1;
                 }

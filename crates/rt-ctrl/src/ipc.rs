@@ -121,7 +121,8 @@ fn setup<E: core::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> PlantErro
     }
 }
 
-/// Longest sleep on an event before checking for SIGINT/SIGTERM (only while the peer is silent).
+/// Longest sleep on an event before checking for SIGINT/SIGTERM again (a signal that arrives
+/// outside the wait does not interrupt it).
 const SIGNAL_POLL: Duration = Duration::from_millis(100);
 
 fn wait_error(e: iceoryx2::port::listener::ListenerWaitError) -> PlantError {
@@ -206,9 +207,12 @@ impl<In: WireMessage, Out: WireMessage> Endpoint<In, Out> {
             .create::<ipc::Service>()
             .map_err(setup("node"))?;
         let cleanup = node.try_cleanup_dead_nodes();
-        // installs iceoryx2's SIGINT/SIGTERM handler now (it is created lazily), so a
-        // termination request interrupts the waits below instead of killing the process
-        let _ = node.wait(Duration::ZERO);
+        // a termination request sets the loop's flag (and interrupts a wait) instead of
+        // killing the process
+        crate::signals::install().map_err(|e| PlantError::Setup {
+            what: "SIGINT/SIGTERM handler",
+            detail: e.to_string(),
+        })?;
         let in_service = open_pubsub::<In>(&node, inbound.0, settings.buffer)?;
         let out_service = open_pubsub::<Out>(&node, outbound.0, settings.buffer)?;
         let in_event = open_event(&node, inbound.1)?;
@@ -275,8 +279,12 @@ impl<In: WireMessage, Out: WireMessage> Endpoint<In, Out> {
 
     fn recv(&mut self, out: &mut In, timeout: Duration) -> Result<bool, PlantError> {
         let deadline = Instant::now() + timeout;
-        let mut spins: u32 = 0;
         loop {
+            // SIGINT/SIGTERM (the flag of iceoryx2's handler, an atomic swap): noticed on the
+            // tick it arrives, whether or not the wait below is interrupted by it
+            if crate::signals::termination_requested() {
+                return Err(PlantError::Interrupted);
+            }
             if self.try_take(out)? {
                 if self.wait == WaitMode::Spin {
                     // keep the event queue from filling up while nobody sleeps on it
@@ -292,24 +300,11 @@ impl<In: WireMessage, Out: WireMessage> Endpoint<In, Out> {
                 WaitMode::Event => {
                     // wakes on the peer's notification (or the timeout); a sample published
                     // between `try_take` and here has its notification pending, so none is lost
-                    let n = self
-                        .listener
+                    self.listener
                         .timed_wait(|_| {}, (deadline - now).min(SIGNAL_POLL))
                         .map_err(wait_error)?;
-                    if n == 0 && self._node.wait(Duration::ZERO).is_err() {
-                        // a quiet slice: look for a termination request (the wait itself is
-                        // not interrupted by the signal)
-                        return Err(PlantError::Interrupted);
-                    }
                 }
-                WaitMode::Spin => {
-                    spins = spins.wrapping_add(1);
-                    if spins.is_multiple_of(4096) && self._node.wait(Duration::ZERO).is_err() {
-                        // the node's signal handler saw SIGINT/SIGTERM
-                        return Err(PlantError::Interrupted);
-                    }
-                    core::hint::spin_loop()
-                }
+                WaitMode::Spin => core::hint::spin_loop(),
             }
         }
     }

@@ -15,6 +15,7 @@
 //!   `/pbd/state`, `/pbd/command`, `/pbd/reference`, `/pbd/loop_stats`, `/pbd/events`).
 //! - [`pacing`]: absolute deadlines (`clock_nanosleep(TIMER_ABSTIME)`), `SCHED_FIFO`, `mlockall`.
 //! - [`service`]: the control service (iceoryx2 request-response `P/control`) and its client.
+//! - [`signals`]: SIGINT/SIGTERM as a flag read on every tick.
 //! - [`stats`]: allocation-free histograms (p50/p99/p99.9/max).
 
 pub mod config;
@@ -25,6 +26,7 @@ pub mod logger;
 pub mod pacing;
 pub mod plant;
 pub mod service;
+pub mod signals;
 pub mod stats;
 pub mod teach;
 pub mod wire;

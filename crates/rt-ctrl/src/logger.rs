@@ -174,6 +174,7 @@ pub enum EventKind {
     SafeHold = 13,
     Recovered = 14,
     PlantLost = 15,
+    CommandFault = 16,
     TorqueSaturated = 20,
     Stopped = 30,
     TeachTurn = 40,
@@ -188,7 +189,7 @@ pub enum EventKind {
 
 impl EventKind {
     /// All kinds.
-    pub const ALL: [EventKind; 21] = [
+    pub const ALL: [EventKind; 22] = [
         Self::Started,
         Self::ModeChanged,
         Self::Segment,
@@ -200,6 +201,7 @@ impl EventKind {
         Self::SafeHold,
         Self::Recovered,
         Self::PlantLost,
+        Self::CommandFault,
         Self::TorqueSaturated,
         Self::Stopped,
         Self::TeachTurn,
@@ -232,6 +234,9 @@ impl EventKind {
             Self::SafeHold => "entered safe hold (damping, no task force)",
             Self::Recovered => "healthy plant again, left safe hold",
             Self::PlantLost => "plant lost",
+            Self::CommandFault => {
+                "the active mode commanded a non-finite torque or its law rejected its input (value = joint index, 400: rejected): safe hold until a mode is set"
+            }
             Self::TorqueSaturated => "torque saturated at the effort limit (value = joint index)",
             Self::Stopped => "controller stopped",
             Self::TeachTurn => "teach: direction changed, the stretch is blended (value = cycle)",

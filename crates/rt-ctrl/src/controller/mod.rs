@@ -39,6 +39,14 @@
 //! damping, no task force) on the same tick; after `recover_ticks` consecutive healthy states
 //! it re-enters the commanded mode from the current posture (Cartesian references are
 //! re-anchored; a script resumes where it paused).
+//!
+//! Command faults: a torque the active mode computed that is not finite, or a control law
+//! that rejected its input, is never sent (nor turned into zero): event `CommandFault`
+//! (value: the first such joint, 400 for a rejection), safe hold on the same tick, and the
+//! hold is latched: it is not left by itself, only after a mode is set again (`ctl mode`), so a
+//! mode that faults on every tick stays in safe hold instead of cycling. Safe hold itself
+//! falls back to gravity compensation without the payloads, then to damping alone, if its
+//! torques are not finite.
 
 // index loops over joints and arms read like the equations they implement
 #![allow(clippy::needless_range_loop)]
@@ -48,7 +56,7 @@ use pbd_dualarm::{ControlGains, Model};
 
 use crate::config::{Config, Mode};
 use crate::logger::{EventKind, ReferenceSample};
-use crate::wire::{mode, PlantCommand, PlantState, LAYOUT_VERSION, N_JOINTS};
+use crate::wire::{mode, PlantCommand, PlantState, GRIPPER_OPEN, LAYOUT_VERSION, N_JOINTS};
 
 mod dmp;
 mod play;
@@ -247,6 +255,8 @@ pub struct Controller {
     players: Players,
     mode: Mode,
     safe_hold: bool,
+    /// A command fault latched the safe hold (cleared by [`Controller::set_mode`]).
+    command_fault: bool,
     recover_ticks: u64,
     /// Ticks since the current mode was (re-)entered.
     mode_ticks: u64,
@@ -392,6 +402,7 @@ impl Controller {
             },
             mode: cfg.mode,
             safe_hold: false,
+            command_fault: false,
             recover_ticks: cfg.watchdog.recover_ticks,
             mode_ticks: 0,
             gripper_init: cfg.gripper,
@@ -444,6 +455,7 @@ impl Controller {
         }
         self.mode = m;
         self.mode_ticks = 0;
+        self.command_fault = false;
         if m == Mode::Script {
             self.players.script.restart();
         }
@@ -558,15 +570,29 @@ impl Controller {
     }
 
     /// Safe hold: gravity compensation at the last healthy posture plus joint damping, no
-    /// task force.
+    /// task force; without the payloads, then damping alone, when that is not finite.
     fn safe_hold_torques(&mut self, st: &PlantState) {
         let qd = st.qdot.map(|v| if v.is_finite() { v } else { 0.0 });
+        let finite = |t: &[f64; N_JOINTS]| t.iter().all(|v| v.is_finite());
         if self.have_good_q {
             let q = self.last_good_q;
             self.robot.hold(&q, &qd, st.gripper_state);
-        } else {
+            if !finite(&self.robot.tau) {
+                self.robot.hold(&q, &qd, [GRIPPER_OPEN; 2]);
+            }
+        }
+        if !self.have_good_q || !finite(&self.robot.tau) {
             self.robot.tau = qd.map(|v| -self.robot.hold_kd * v);
         }
+    }
+
+    /// A command fault (`joint`: the first non-finite torque, 400: the law rejected its
+    /// input): event, latched safe hold, the safe hold torques for this tick.
+    fn command_fault(&mut self, joint: usize, st: &PlantState, events: &mut Events) {
+        events.push(EventKind::CommandFault, joint as f64);
+        self.command_fault = true;
+        self.enter_safe_hold(events);
+        self.safe_hold_torques(st);
     }
 
     /// One tick: checks `st`, computes `cmd` (with `cmd.seq = st.seq`) and fills `reference`.
@@ -586,7 +612,10 @@ impl Controller {
                 self.watchdog.healthy_run += 1;
                 self.last_good_q = st.q;
                 self.have_good_q = true;
-                if self.safe_hold && self.watchdog.healthy_run >= self.recover_ticks {
+                if self.safe_hold
+                    && !self.command_fault
+                    && self.watchdog.healthy_run >= self.recover_ticks
+                {
                     self.safe_hold = false;
                     self.mode_ticks = 0;
                     events.push(EventKind::Recovered, st.seq as f64);
@@ -642,25 +671,27 @@ impl Controller {
             }
             player.tick(&mut self.robot, st, reference, events)
         };
-        if !ok {
-            // the control law rejected its input (cannot happen with a checked state):
-            // fall back to the safe hold torques for this tick
-            events.push(EventKind::BadState, 400.0);
-            self.safe_hold_torques(st);
+        let bad = if ok {
+            self.robot.tau.iter().position(|t| !t.is_finite())
+        } else {
+            Some(400)
+        };
+        if let Some(joint) = bad {
+            self.command_fault(joint, st, events);
             cmd.mode = mode::HOLD;
+            reference.mode = 100;
         }
         // saturate to the effort limits and report
         let mut sat = 0;
         for i in 0..N_JOINTS {
             let lim = self.robot.effort[i];
             let t = self.robot.tau[i];
+            // finite: checked above (safe hold's last fallback is damping of a finite speed)
             cmd.tau[i] = if t.abs() > lim {
                 sat += 1;
                 t.signum() * lim
-            } else if t.is_finite() {
-                t
             } else {
-                0.0
+                t
             };
         }
         if sat > 0 && self.saturated == 0 {

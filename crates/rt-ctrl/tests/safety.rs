@@ -1,0 +1,149 @@
+//! The command path under bad input (issue "safety under bad input"): a value that would make a
+//! torque non-finite is refused where it enters (the scenario, a script segment), and if a
+//! non-finite torque is computed anyway it is never sent: a `CommandFault` event and a latched
+//! safe hold with finite torques, which a mode that faults on every tick cannot leave.
+
+use pbd_dualarm::{Data, Model};
+use pbd_rt_ctrl::config::{Config, Mode};
+use pbd_rt_ctrl::controller::{Controller, Events, DEFAULT_URDF, WIRE_JOINTS};
+use pbd_rt_ctrl::logger::{EventKind, ReferenceSample};
+use pbd_rt_ctrl::wire::{mode, PlantCommand, N_JOINTS};
+
+mod common;
+use common::MiniPlant;
+
+#[test]
+fn non_finite_or_out_of_range_settings_are_refused_naming_them() {
+    for (text, field) in [
+        (
+            "[payload]\nleft_com = [nan, 0.0, 0.0]\n",
+            "payload.left_com",
+        ),
+        (
+            "[payload]\nright_com = [0.0, 2.0, 0.0]\n",
+            "payload.right_com",
+        ),
+        ("[payload]\nleft_mass = 80.0\n", "payload.left_mass"),
+        (
+            "[[script]]\nname = \"a\"\nduration = 1.0\nleft_com = [0.0, inf, 0.0]\n",
+            "script[0].left_com",
+        ),
+        (
+            "[[script]]\nname = \"a\"\nduration = 1.0\nk_pos = -100.0\n",
+            "script[0].k_pos",
+        ),
+        (
+            "[[script]]\nname = \"a\"\nduration = 1.0\nk_rot = nan\n",
+            "script[0].k_rot",
+        ),
+        (
+            "[[script]]\nname = \"a\"\nduration = 1.0\npayload_mass = [0.1, -1.0]\n",
+            "script[0].payload_mass[1]",
+        ),
+    ] {
+        let e = Config::from_toml(text, "t").unwrap_err().to_string();
+        assert!(e.contains(field), "{text}: {e}");
+    }
+}
+
+fn plant(model: &Model, q: &[f64; N_JOINTS]) -> MiniPlant {
+    let perm: Vec<usize> = WIRE_JOINTS
+        .iter()
+        .map(|n| model.joint_index(n).unwrap())
+        .collect();
+    let mut mq = vec![0.0; model.nv()];
+    for i in 0..N_JOINTS {
+        mq[perm[i]] = q[i];
+    }
+    MiniPlant {
+        data: Data::new(model),
+        perm,
+        qd: vec![0.0; model.nv()],
+        q: mq,
+        model: model.clone(),
+    }
+}
+
+#[test]
+fn a_non_finite_torque_is_never_sent_and_latches_safe_hold() {
+    let model = Model::from_urdf_str(DEFAULT_URDF, "left_tcp", "right_tcp")
+        .unwrap()
+        .with_armature(0.01)
+        .unwrap();
+    // a configuration that validation would refuse, built directly (as a library user could)
+    let mut bad = Config {
+        mode: Mode::Hold,
+        ..Config::default()
+    };
+    bad.payload.left_mass = 0.15;
+    bad.payload.left_com = [f64::NAN, 0.0, 0.0];
+    let mut good = bad.clone();
+    good.payload.left_com = [0.04, 0.0, 0.0];
+    good.payload.left_mass = 0.0;
+    let mut ctrl = Controller::new(&bad).unwrap();
+    let mut healthy = Controller::new(&good).unwrap();
+    let home: [f64; N_JOINTS] = std::array::from_fn(|i| bad.gains.home[i]);
+    let p = plant(&model, &home);
+    let (first, cmd) = run(&mut ctrl, &p, 0, 100);
+    let faults: Vec<_> = first
+        .iter()
+        .filter(|e| e.1 == EventKind::CommandFault)
+        .collect();
+    // the first tick: the fault (the left payload's torque is NaN), safe hold at once
+    assert_eq!(faults.len(), 1, "{first:?}");
+    assert_eq!(faults[0].0, 0);
+    assert!(first.iter().any(|e| e.1 == EventKind::SafeHold && e.0 == 0));
+    // 100 healthy states (past recover_ticks = 20) and still in safe hold: latched
+    assert!(ctrl.in_safe_hold());
+    assert!(!first.iter().any(|e| e.1 == EventKind::Recovered));
+    assert_eq!(cmd.mode, mode::HOLD);
+    // the hold compensates gravity (without the faulty payload): the torques of a healthy
+    // controller holding the same posture without payload
+    let (_, held) = run(&mut ctrl, &p, 100, 1);
+    let (_, reference) = run(&mut healthy, &p, 100, 1);
+    let gravity = reference.tau.iter().map(|t| t.abs()).fold(0.0, f64::max);
+    assert!(gravity > 1.0, "gravity compensation {gravity}");
+    for i in 0..N_JOINTS {
+        assert!(
+            (held.tau[i] - reference.tau[i]).abs() < 1e-9,
+            "joint {i}: {} vs {}",
+            held.tau[i],
+            reference.tau[i]
+        );
+    }
+    // an operator sets the mode again: it recovers, faults again on its first tick, and stays
+    let mut events = Events::default();
+    assert!(ctrl.set_mode(Mode::Hold, &mut events));
+    let (again, _) = run(&mut ctrl, &p, 101, 100);
+    let count = |k: EventKind| again.iter().filter(|e| e.1 == k).count();
+    assert_eq!(
+        (count(EventKind::Recovered), count(EventKind::CommandFault)),
+        (1, 1),
+        "{again:?}"
+    );
+    assert!(ctrl.in_safe_hold());
+}
+
+/// `n` ticks of the plant's (unchanging) state from sequence number `from`: every event
+/// (seq, kind, value) and the last command; every command's torques are finite.
+fn run(
+    ctrl: &mut Controller,
+    p: &MiniPlant,
+    from: u64,
+    n: u64,
+) -> (Vec<(u64, EventKind, f64)>, PlantCommand) {
+    let mut cmd = PlantCommand::default();
+    let (mut reference, mut events) = (ReferenceSample::default(), Events::default());
+    let mut got = Vec::new();
+    for seq in from..from + n {
+        ctrl.tick(&p.state(seq), &mut cmd, &mut reference, &mut events);
+        assert!(
+            cmd.tau.iter().all(|t| t.is_finite()),
+            "seq {seq}: {:?}",
+            cmd.tau
+        );
+        got.extend(events.iter().map(|(kind, v)| (seq, kind, v)));
+        events.clear();
+    }
+    (got, cmd)
+}
