@@ -44,7 +44,7 @@ pub use basis::{PhaseRegression, RbfBasis};
 pub use dmp::{Direction, Dmp, DmpState, FORMAT_VERSION};
 pub use encoder::PhaseSignal;
 pub use error::DmpError;
-pub use settings::DmpSettings;
+pub use settings::{DmpSettings, MAX_BASIS};
 pub use system::{
     Activations, FitContext, OrientationState, OrientationSystem, Pair, TransformationSystem,
     VectorState, VectorSystem,

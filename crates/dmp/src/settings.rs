@@ -1,6 +1,10 @@
 use crate::DmpError;
 use serde::{Deserialize, Serialize};
 
+/// Most basis functions per DMP (`n_basis`): the fit's regression grows with samples times
+/// basis functions.
+pub const MAX_BASIS: usize = 500;
+
 /// Gains and basis of an SS-DMP (eq. 6-16), builder-style with the defaults of Ude et al.
 /// (the paper's ref. [14]): `alpha_z = 48`, `beta_z = alpha_z / 4` (critically damped),
 /// `alpha_x = 2`, 50 basis functions.
@@ -12,7 +16,7 @@ pub struct DmpSettings {
     pub beta_z: f64,
     /// `alpha_x` of the phase system, eq. 10.
     pub alpha_x: f64,
-    /// `N`, the number of RBFs per dimension (eq. 13-15).
+    /// `N`, the number of RBFs per dimension (eq. 13-15), 2..=[`MAX_BASIS`].
     pub n_basis: usize,
     /// Kernel width as a multiple of the inverse squared spacing of neighbouring centres.
     pub basis_overlap: f64,
@@ -76,11 +80,11 @@ impl DmpSettings {
                 why: "must be finite and >= 0",
             });
         }
-        if self.n_basis < 2 {
+        if !(2..=MAX_BASIS).contains(&self.n_basis) {
             return Err(DmpError::BadSetting {
                 name: "n_basis",
                 value: self.n_basis as f64,
-                why: "at least 2 basis functions are needed",
+                why: "must be in 2..=500 basis functions",
             });
         }
         Ok(())

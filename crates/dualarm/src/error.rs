@@ -50,8 +50,9 @@ pub enum DualArmError {
     /// Joint limits are inconsistent (lower > upper, negative effort or velocity).
     #[error("joint '{joint}' has invalid limits: {reason}")]
     BadLimits { joint: String, reason: String },
-    /// A number in the description is NaN or infinite.
-    #[error("{element} '{name}' has a non-finite {field}")]
+    /// A number in the description is NaN, infinite or beyond its bound
+    /// ([`crate::URDF_ORIGIN_MAX`], [`crate::URDF_MASS_MAX`]).
+    #[error("{element} '{name}' has a non-finite or out-of-range {field} (origins within 1e3 m and rad, masses and inertias within 1e5)")]
     NonFiniteElement {
         element: &'static str,
         name: String,

@@ -96,4 +96,6 @@ pub use coop::{
     CoopGeometry, CoopPose, Matrix12, Vector12,
 };
 pub use error::DualArmError;
-pub use model::{AxisKind, Body, Joint, JointKind, Link, Model, Sign};
+pub use model::{
+    AxisKind, Body, Joint, JointKind, Link, Model, Sign, URDF_MASS_MAX, URDF_ORIGIN_MAX,
+};

@@ -166,8 +166,14 @@ const KNOWN_TYPES: [&str; 7] = [
     "spherical",
 ];
 
-fn finite3(v: &[f64; 3]) -> bool {
-    v.iter().all(|x| x.is_finite())
+/// Largest coordinate of a URDF origin [m] or angle of its `rpy` [rad] the loader accepts.
+pub const URDF_ORIGIN_MAX: f64 = 1e3;
+/// Largest link mass [kg] and moment of inertia [kg m^2] the loader accepts.
+pub const URDF_MASS_MAX: f64 = 1e5;
+
+/// Finite and within `bound` in every coordinate.
+fn bounded3(v: &[f64; 3], bound: f64) -> bool {
+    v.iter().all(|x| x.is_finite() && x.abs() <= bound)
 }
 
 fn rpy_matrix(rpy: &[f64; 3]) -> Matrix3<f64> {
@@ -345,6 +351,9 @@ impl Model {
             parent_joint[c] = Some(ji);
             children[p].push(ji);
         }
+        if robot.links.is_empty() {
+            return Err(DualArmError::Root { found: Vec::new() });
+        }
         let roots: Vec<usize> = (0..robot.links.len())
             .filter(|&i| parent_joint[i].is_none())
             .collect();
@@ -396,11 +405,12 @@ impl Model {
             let i_in = Matrix3::new(
                 ii.ixx, ii.ixy, ii.ixz, ii.ixy, ii.iyy, ii.iyz, ii.ixz, ii.iyz, ii.izz,
             );
-            if !mass.is_finite()
-                || i_in.iter().any(|x| !x.is_finite())
-                || !finite3(&inert.origin.xyz)
-                || !finite3(&inert.origin.rpy)
-            {
+            let in_mass_range = |x: f64| x.is_finite() && x.abs() <= URDF_MASS_MAX;
+            let plausible = in_mass_range(mass)
+                && i_in.iter().all(|x| in_mass_range(*x))
+                && bounded3(&inert.origin.xyz, URDF_ORIGIN_MAX)
+                && bounded3(&inert.origin.rpy, URDF_ORIGIN_MAX);
+            if !plausible {
                 return Err(DualArmError::NonFiniteElement {
                     element: "link",
                     name: ul.name.clone(),
@@ -435,7 +445,9 @@ impl Model {
                             })
                         }
                     };
-                    if !finite3(&uj.origin.xyz) || !finite3(&uj.origin.rpy) {
+                    if !bounded3(&uj.origin.xyz, URDF_ORIGIN_MAX)
+                        || !bounded3(&uj.origin.rpy, URDF_ORIGIN_MAX)
+                    {
                         return Err(DualArmError::NonFiniteElement {
                             element: "joint",
                             name: uj.name.clone(),

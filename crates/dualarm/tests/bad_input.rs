@@ -163,6 +163,39 @@ fn inertial_checks() {
     // NaN
     let t = with(r#"<mass value="0.8"/>"#, r#"<mass value="nan"/>"#);
     assert!(load(&t).is_err());
+    // finite but absurd: an inertia of 1e200, a centre of mass 3e299 m away (they gave NaN
+    // from crba before they were bounded)
+    for (from, to) in [
+        (r#"ixx="0.004""#, r#"ixx="1e200""#),
+        (
+            r#"<origin xyz="0 0 0.05" rpy="0 0 0"/>"#,
+            r#"<origin xyz="0 0 3e299" rpy="0 0 0"/>"#,
+        ),
+    ] {
+        let err = load(&with(from, to)).unwrap_err();
+        assert!(
+            matches!(&err, DualArmError::NonFiniteElement { name, field: "inertial", .. } if name == "a_link5"),
+            "{to}: {err}"
+        );
+    }
+    // a joint origin 3e299 m away
+    let t = replace_once(
+        &b,
+        r#"<origin xyz="0.03 0 0.2" rpy="0 0 0"/>"#,
+        r#"<origin xyz="3e299 0 0.2" rpy="0 0 0"/>"#,
+    );
+    let err = load(&t).unwrap_err();
+    assert!(
+        matches!(&err, DualArmError::NonFiniteElement { name, field: "origin", .. } if name == "a_j5"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_description_without_links_is_an_error() {
+    let err = load(r#"<robot name="r"/>"#).unwrap_err();
+    assert_eq!(err, DualArmError::Root { found: vec![] });
+    assert!(err.to_string().contains("exactly one root link"));
 }
 
 #[test]

@@ -33,6 +33,14 @@ pub enum LearnError {
         got: usize,
         min: usize,
     },
+    /// A demonstration beyond the size bounds ([`crate::format::MAX_DEMO_SAMPLES`],
+    /// [`crate::format::MAX_DEMO_DURATION_S`]).
+    #[error("demonstration `{demo}`: {what}, at most {max} are supported")]
+    DemoTooLarge {
+        demo: String,
+        what: String,
+        max: String,
+    },
     /// A NaN or infinite value (sample index and column within the sample).
     #[error("demonstration `{demo}`: sample {index} ({field}) is not finite")]
     NonFinite {

@@ -32,6 +32,10 @@ pub const DEMO_FORMAT_VERSION_V1: u32 = 1;
 pub const DEMO_MAGIC: &str = "pbd-demo";
 /// Fewest samples a demonstration may have.
 pub const MIN_DEMO_SAMPLES: usize = 2;
+/// Most samples a demonstration may have (a tracker at 30 Hz records 9 hours).
+pub const MAX_DEMO_SAMPLES: usize = 1_000_000;
+/// Longest demonstration [s] (the pipeline resamples it on a uniform grid).
+pub const MAX_DEMO_DURATION_S: f64 = 600.0;
 
 /// One demonstration: time stamps, 8 joint angles per sample and the demonstrator model.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,6 +78,13 @@ impl Demo {
                 min: MIN_DEMO_SAMPLES,
             });
         }
+        if self.times.len() > MAX_DEMO_SAMPLES {
+            return Err(LearnError::DemoTooLarge {
+                demo: self.name.clone(),
+                what: format!("{} samples", self.times.len()),
+                max: format!("{MAX_DEMO_SAMPLES} samples"),
+            });
+        }
         if let Some(h) = &self.hands {
             if h.len() != self.times.len() {
                 return Err(LearnError::Parse {
@@ -108,6 +119,14 @@ impl Demo {
                     next: *t,
                 });
             }
+        }
+        let span = self.duration();
+        if span > MAX_DEMO_DURATION_S {
+            return Err(LearnError::DemoTooLarge {
+                demo: self.name.clone(),
+                what: format!("a duration of {span:.6e} s"),
+                max: format!("{MAX_DEMO_DURATION_S} s"),
+            });
         }
         Ok(())
     }

@@ -150,14 +150,17 @@ impl LearnSettings {
     /// Checks every field.
     pub fn validate(&self) -> Result<(), LearnError> {
         let bad = |name, value: f64, why| Err(LearnError::BadSetting { name, value, why });
-        if !(self.rate.is_finite() && self.rate > 0.0) {
-            return bad("rate", self.rate, "must be finite and > 0");
+        if !(self.rate.is_finite() && self.rate > 0.0 && self.rate <= MAX_RATE) {
+            return bad("rate", self.rate, "must be in (0, 1000] Hz");
+        }
+        if !(2..=pbd_dmp::MAX_BASIS).contains(&self.n_basis) {
+            return bad("n_basis", self.n_basis as f64, "must be in 2..=500");
         }
         if !(self.dtw_band.is_finite() && self.dtw_band > 0.0) {
             return bad("dtw_band", self.dtw_band, "must be finite and > 0");
         }
-        if !(self.smoothing.is_finite() && self.smoothing >= 0.0) {
-            return bad("smoothing", self.smoothing, "must be finite and >= 0");
+        if !(self.smoothing.is_finite() && (0.0..=MAX_SMOOTHING_S).contains(&self.smoothing)) {
+            return bad("smoothing", self.smoothing, "must be in [0, 10] s");
         }
         if !(self.pause_threshold > 0.0 && self.pause_threshold < 1.0) {
             return bad("pause_threshold", self.pause_threshold, "must be in (0, 1)");
@@ -190,6 +193,13 @@ impl LearnSettings {
         Ok(())
     }
 }
+
+/// Highest resampling rate [Hz] (`LearnSettings::rate`).
+pub const MAX_RATE: f64 = 1000.0;
+/// Widest smoothing kernel [s] (`LearnSettings::smoothing`).
+pub const MAX_SMOOTHING_S: f64 = 10.0;
+/// Most steps of [`rollout`] (`duration / dt`).
+pub const MAX_ROLLOUT_STEPS: usize = 2_000_000;
 
 /// One demonstration in task space on a uniform time grid starting at 0.
 #[derive(Debug, Clone)]
@@ -1049,7 +1059,15 @@ pub fn rollout(
     dt: f64,
     duration: f64,
 ) -> Result<(Vec<f64>, Vec<CoopPose>), LearnError> {
-    let steps = (duration / dt).ceil() as usize;
+    let steps = duration / dt;
+    if !(dt > 0.0 && steps.is_finite() && steps >= 0.0 && steps <= MAX_ROLLOUT_STEPS as f64) {
+        return Err(LearnError::BadSetting {
+            name: "dt",
+            value: dt,
+            why: "must be > 0 with duration / dt at most 2e6 steps",
+        });
+    }
+    let steps = steps.ceil() as usize;
     let mut state = dmp.start_state();
     let mut t = vec![0.0];
     let mut c = vec![dmp_pose(&state)];

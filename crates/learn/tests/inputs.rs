@@ -209,3 +209,42 @@ fn eq5_branch_is_continuous_and_exactly_invertible() {
     let (c, d) = (coop_branch(&a1, &a2, None), absolute_relative(&a1, &a2));
     assert!((c.q_a.conj() * d.q_a).angle() < 1e-12 && (c.p_r - d.p_r).norm() < 1e-12);
 }
+
+#[test]
+fn durations_sizes_and_rates_have_bounds() {
+    // one time stamp far out: a typed error, not an allocation sized by it
+    for last in [1e308, 1e7, 1e5] {
+        let mut d = small_demo();
+        *d.times.last_mut().unwrap() = last;
+        let e = d.validate().unwrap_err();
+        assert!(
+            matches!(&e, LearnError::DemoTooLarge { demo, .. } if *demo == d.name),
+            "{last}: {e}"
+        );
+        assert!(e.to_string().contains("600 s"), "{e}");
+    }
+    let d = small_demo();
+    for (settings, name) in [
+        (LearnSettings::default().with_rate(1e5), "rate"),
+        (LearnSettings::default().with_rate(1e12), "rate"),
+        (LearnSettings::default().with_basis(5000), "n_basis"),
+        (LearnSettings::default().with_smoothing(1e308), "smoothing"),
+    ] {
+        let e = observe_demo(&d, &settings).map(|_| ()).unwrap_err();
+        assert!(
+            matches!(&e, LearnError::BadSetting { name: n, .. } if *n == name),
+            "{name}: {e}"
+        );
+    }
+    let ls = LearnSettings::default();
+    let o = observe_demo(&d, &ls).unwrap();
+    let aligned = pbd_learn::pipeline::align(&[o.clone(), o], &ls).unwrap();
+    let nominal = pbd_learn::pipeline::nominal(&aligned, &ls).unwrap();
+    let dmp = pbd_learn::pipeline::encode(&nominal, &ls).unwrap();
+    let e = pbd_learn::pipeline::rollout(&dmp, 1e-7, dmp.tau()).unwrap_err();
+    assert!(
+        matches!(e, LearnError::BadSetting { name: "dt", .. }),
+        "{e}"
+    );
+    assert!(pbd_learn::pipeline::rollout(&dmp, 1e-3, dmp.tau()).is_ok());
+}

@@ -248,7 +248,8 @@ impl Default for WatchdogConfig {
 pub struct LogConfig {
     /// Output file ("" = no log).
     pub path: String,
-    /// Ring capacity in records.
+    /// Ring capacity in records, [`LOG_CAPACITY_MIN`]..=[`LOG_CAPACITY_MAX`] (a tick writes
+    /// three records; the logger drains the ring every millisecond).
     pub capacity: usize,
 }
 
@@ -489,6 +490,10 @@ impl Default for TeachConfig {
         }
     }
 }
+
+/// Smallest and largest `[log] capacity` [records].
+pub const LOG_CAPACITY_MIN: usize = 1024;
+pub const LOG_CAPACITY_MAX: usize = 1 << 22;
 
 /// Largest payload mass per hand [kg] (`[payload]`, script segments).
 pub const PAYLOAD_MASS_MAX: f64 = 50.0;
@@ -796,6 +801,15 @@ impl Config {
             });
         }
         in_ranges("gains", &[("velocity_guard", g.velocity_guard, 0.1, 1.0)])?;
+        if !(LOG_CAPACITY_MIN..=LOG_CAPACITY_MAX).contains(&self.log.capacity) {
+            return Err(ConfigError::Invalid {
+                what: "log.capacity".into(),
+                reason: format!(
+                    "must be in {LOG_CAPACITY_MIN}..={LOG_CAPACITY_MAX} records, got {}",
+                    self.log.capacity
+                ),
+            });
+        }
         let p = &self.payload;
         in_ranges(
             "payload",
