@@ -136,6 +136,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pbd_sim", description=__doc__.split("\n\n")[0])
     ap.add_argument("--prefix", default="pbd", help="iceoryx2 service prefix")
     ap.add_argument("--duration", type=float, default=5.0, help="simulated seconds")
+    ap.add_argument("--timestep", type=float, default=None,
+                    help="simulation step = the controller's period [s], 1e-4..2e-3 (default 5e-4, what the "
+                         "contact parameters are tuned for); pbd-ctrl passes its loop.period_us")
     ap.add_argument("--spin", action="store_true", help="busy-poll for commands (lowest latency)")
     ap.add_argument("--viewer", action="store_true", help="open the MuJoCo viewer")
     ap.add_argument("--operator", help="operator profile JSON file")
@@ -190,6 +193,13 @@ def main(argv: list[str] | None = None) -> int:
     if draw is not None:
         cfg = draw.apply(cfg)
     plant = Plant(cfg, operator=operator)
+    if a.timestep is not None:
+        if not 1e-4 <= a.timestep <= 2e-3:
+            ap.error(f"--timestep {a.timestep}: must be in [1e-4, 2e-3] s")
+        if abs(a.timestep - plant.model.opt.timestep) > 1e-12:
+            print(f"pbd_sim: warning: timestep {a.timestep * 1e3:g} ms (contacts are tuned for "
+                  f"{plant.model.opt.timestep * 1e3:g} ms)", file=sys.stderr)
+        plant.model.opt.timestep = a.timestep
     ep = PlantEndpoint(a.prefix, spin=a.spin)
     hooks = [ViewerHook(plant)] if a.viewer else []
     trace = FixtureTrace() if a.fixture_trace and plant.fixture() is not None else None

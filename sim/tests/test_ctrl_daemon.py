@@ -218,13 +218,25 @@ def test_control_service(pbd_ctrl, prefix, tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[[script]]\nduration = -1\n")
     try:
+        # before the first state: a mode with nothing to run is refused (error 6), not
+        # acknowledged and ignored
+        t0 = time.monotonic()
+        while ctl(pbd_ctrl, prefix, "status")[1] is None and time.monotonic() - t0 < 10.0:
+            time.sleep(0.05)  # the service is up
+        for m in ("script", "dmp", "teach", "play"):
+            rc, st, err = ctl(pbd_ctrl, prefix, "mode", m)
+            assert rc != 0 and st is not None and not st["ok"] and st["error"] == 6, (m, st, err)
         plant = FakePlant(prefix)
         for _ in range(100):
             plant.tick()
+        rc, st, _ = ctl(pbd_ctrl, prefix, "mode", "dmp")
+        assert rc != 0 and st["error"] == 6
         rc, st, err = ctl(pbd_ctrl, prefix, "status")
         assert rc == 0 and st["ok"] and st["mode"] == 5 and st["ticks"] >= 64, err
         assert ctl(pbd_ctrl, prefix, "load", str(ref))[0] == 0
         rc, st, _ = ctl(pbd_ctrl, prefix, "load", str(bad))
+        assert rc != 0 and st["error"] == 4
+        rc, st, _ = ctl(pbd_ctrl, prefix, "load", "/dev/zero")  # read up to 64 MiB, refused
         assert rc != 0 and st["error"] == 4
         rc, _, err = ctl(pbd_ctrl, prefix, "mode", "fly")
         assert rc == 2 and "unknown mode" in err
@@ -263,6 +275,18 @@ def test_bad_config_is_a_typed_error(pbd_ctrl, tmp_path):
     assert p.returncode == 2 and "k_pos" in p.stderr and "panicked" not in p.stderr
     p = subprocess.run([pbd_ctrl, "run", "--mode", "fly"], cwd=REPO, capture_output=True, text=True, timeout=30)
     assert p.returncode == 2 and "unknown mode" in p.stderr
+
+
+def test_a_plant_that_exits_at_once_is_noticed_at_once(pbd_ctrl, prefix, tmp_path):
+    cfg = tmp_path / "dead.toml"
+    cfg.write_text(f'[plant]\ncommand = ["{PY}", "-c", "import sys; sys.exit(3)"]\nprefix = "{prefix}"\n'
+                   "[loop]\nstartup_timeout_s = 60.0\n")
+    t0 = time.monotonic()
+    p = subprocess.run([pbd_ctrl, "run", "--config", str(cfg)], cwd=REPO, capture_output=True, text=True, timeout=60)
+    took = time.monotonic() - t0
+    assert p.returncode == 1 and '"ended_by":"plant-exited-at-start"' in p.stdout, (p.stdout, p.stderr)
+    assert "exit status: 3" in p.stderr
+    assert took < 5.0, f"noticed after {took:.1f} s (start-up timeout 60 s)"
 
 
 def test_dmp_reference_tracking(pbd_ctrl, prefix, tmp_path):
@@ -353,6 +377,30 @@ def test_sigterm_finalises_log_and_reaps_plant_sigkill_leaves_no_orphan(pbd_ctrl
     print(f"dead nodes found at start: {found}, remaining after connect: {remain}")
     assert remain == 0, c.stderr
     assert '"ended_by":"plant-finished"' in c.stdout
+
+
+def test_the_loop_period_is_the_plant_timestep(pbd_ctrl, prefix, tmp_path):
+    """loop.period_us reaches the spawned plant: at 1 ms a simulated second is 1000 ticks (the
+    plant stepped 0.5 ms per tick before, so a script ran twice as fast as configured)."""
+    cfg = tmp_path / "period.toml"
+    cfg.write_text('mode = "hold"\n[loop]\nperiod_us = 1000\n')
+    p, s = run_ctrl(pbd_ctrl, ["--config", str(cfg), "--duration", "1", "--prefix", prefix, "--log", ""])
+    assert s["ticks"] == 1000 and abs(s["sim_s"] - 1.0) < 2e-3, s
+    assert "timestep 1 ms" in p.stderr  # the plant says its contacts are tuned for 0.5 ms
+
+
+def test_a_second_daemon_on_the_same_prefix_is_refused(pbd_ctrl, prefix, tmp_path):
+    first = subprocess.Popen([pbd_ctrl, "run", "--mode", "hold", "--duration", "4", "--paced", "--prefix", prefix,
+                              "--log", str(tmp_path / "first.mcap")], cwd=REPO, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+    _plant_pid(first)
+    time.sleep(1.0)
+    second = subprocess.run([pbd_ctrl, "run", "--mode", "hold", "--duration", "1", "--prefix", prefix, "--log", ""],
+                            cwd=REPO, capture_output=True, text=True, timeout=30)
+    assert second.returncode == 1 and "a second pbd-ctrl on this prefix" in second.stderr, second.stderr
+    out, err = first.communicate(timeout=30)
+    assert first.returncode == 0 and '"ended_by":"plant-finished"' in out, err
+    assert '"faults":0' in out
 
 
 def test_sigterm_and_sigint_end_the_daemon_within_a_second(pbd_ctrl, prefix, tmp_path):

@@ -491,6 +491,26 @@ impl Default for TeachConfig {
     }
 }
 
+/// Largest input file the daemon reads (scenario, script, URDF, DMP, skill) [bytes].
+pub const MAX_INPUT_BYTES: u64 = 64 << 20;
+
+/// Reads a text file of at most [`MAX_INPUT_BYTES`] (a device such as `/dev/zero` or a huge
+/// file is refused, not read without end).
+pub fn read_input(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut text = String::new();
+    std::fs::File::open(path)?
+        .take(MAX_INPUT_BYTES + 1)
+        .read_to_string(&mut text)?;
+    if text.len() as u64 > MAX_INPUT_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("larger than {} MiB", MAX_INPUT_BYTES >> 20),
+        ));
+    }
+    Ok(text)
+}
+
 /// Smallest and largest `[log] capacity` [records].
 pub const LOG_CAPACITY_MIN: usize = 1024;
 pub const LOG_CAPACITY_MAX: usize = 1 << 22;
@@ -760,7 +780,7 @@ impl Config {
 
     /// Reads and validates a file.
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Read {
+        let text = read_input(path).map_err(|e| ConfigError::Read {
             path: path.display().to_string(),
             detail: e.to_string(),
         })?;

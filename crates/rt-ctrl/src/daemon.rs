@@ -11,8 +11,9 @@
 //! requested (warning and fallback when refused).
 //!
 //! Ends on SIGINT/SIGTERM, on the plant's exit (normal at the end of its duration; a crash is a
-//! `PlantLost` event) or after `loop.idle_exit_s` of silence; the log is finalised in every case
-//! and the child is terminated and reaped.
+//! `PlantLost` event; an exit before the first state ends the run at once, `ended_by`
+//! `plant-exited-at-start`, exit status 1) or after `loop.idle_exit_s` of silence; the log is
+//! finalised in every case and the child is terminated and reaped.
 
 use core::time::Duration;
 use std::io::Write;
@@ -161,6 +162,10 @@ impl RunSummary {
     }
 }
 
+/// How long one wait for the plant's first state lasts before the daemon looks whether the
+/// plant process is still alive.
+const STARTUP_SLICE: Duration = Duration::from_millis(100);
+
 /// The supervised plant process: terminated (SIGTERM, then SIGKILL after 2 s) and reaped
 /// when dropped.
 pub struct PlantChild {
@@ -178,6 +183,9 @@ impl PlantChild {
             prefix.to_string(),
             "--duration".to_string(),
             format!("{}", p.duration),
+            // one tick of the controller is one step of the plant
+            "--timestep".to_string(),
+            format!("{}", cfg.looping.period_us as f64 * 1e-6),
         ]);
         if p.spin {
             argv.push("--spin".into());
@@ -436,7 +444,8 @@ pub fn run_loop(
             jitter_win.record(lat);
         }
         let timeout = if ticks == 0 {
-            startup
+            // in slices, so that a plant that dies while starting is noticed at once
+            startup.min(STARTUP_SLICE)
         } else if paced {
             Duration::from_nanos(period_ns)
         } else {
@@ -448,12 +457,20 @@ pub fn run_loop(
                 // silent plant
                 let now = Instant::now();
                 let since = *silent_since.get_or_insert(now);
-                if ticks == 0 && since.elapsed() < startup {
-                    // paced start-up: keep waiting for the first state
-                    deadline = pacing::now_ns() + period_ns;
-                    continue;
-                }
                 if ticks == 0 {
+                    if let Some(s) = child.as_deref_mut().and_then(|c| c.try_exit()) {
+                        eprintln!("pbd-ctrl: the plant exited before its first state ({s})");
+                        lp.events
+                            .push_kind(EventKind::PlantLost, s.code().unwrap_or(-1) as f64);
+                        lp.flush_events();
+                        ended_by = "plant-exited-at-start";
+                        break;
+                    }
+                    if since.elapsed() < startup {
+                        // keep waiting for the first state
+                        deadline = pacing::now_ns() + period_ns;
+                        continue;
+                    }
                     ended_by = "startup-timeout";
                     break;
                 }

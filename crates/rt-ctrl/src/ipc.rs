@@ -217,6 +217,17 @@ impl<In: WireMessage, Out: WireMessage> Endpoint<In, Out> {
         let out_service = open_pubsub::<Out>(&node, outbound.0, settings.buffer)?;
         let in_event = open_event(&node, inbound.1)?;
         let out_event = open_event(&node, outbound.1)?;
+        // one controller per prefix: a second one would interleave its commands with the
+        // first one's (dead nodes' ports were cleaned above)
+        if out_service.dynamic_config().number_of_publishers() > 0 {
+            return Err(PlantError::Setup {
+                what: "publisher",
+                detail: format!(
+                    "another process already publishes on `{}` (a second pbd-ctrl on this prefix?)",
+                    outbound.0
+                ),
+            });
+        }
         let sub = in_service
             .subscriber_builder()
             .buffer_size(settings.buffer)

@@ -371,7 +371,9 @@ fn run_cmd(args: &[String]) -> ExitCode {
             }
             println!("{}", s.to_json());
             match s.ended_by {
-                "plant-lost" | "transport-error" | "startup-timeout" => ExitCode::FAILURE,
+                "plant-lost" | "plant-exited-at-start" | "transport-error" | "startup-timeout" => {
+                    ExitCode::FAILURE
+                }
                 _ => ExitCode::SUCCESS,
             }
         }

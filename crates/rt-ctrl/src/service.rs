@@ -283,7 +283,8 @@ fn mode_from_code(c: u64) -> Option<Mode> {
 
 fn load_script(bytes: &[u8], base: &Config) -> Result<Vec<Segment>, String> {
     let path = std::str::from_utf8(bytes).map_err(|e| e.to_string())?;
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+    let text = crate::config::read_input(std::path::Path::new(path))
+        .map_err(|e| format!("{path}: {e}"))?;
     let mut cfg = Config::from_toml(&text, path).map_err(|e| e.to_string())?;
     if cfg.script.is_empty() {
         return Err(format!("{path}: no [[script]] segments"));
@@ -341,7 +342,19 @@ fn serve(
             return;
         }
     };
-    let mut last = Snapshot::default();
+    // what the modes have before the loop's first snapshot says it: the configuration's inputs
+    let mut last = Snapshot {
+        available: core::array::from_fn(|c| {
+            mode_from_code(c as u64).is_some_and(|m| match m {
+                Mode::Script => !base.script.is_empty(),
+                Mode::Dmp => !base.dmp.path.is_empty(),
+                Mode::Teach => !base.teach.skill.is_empty(),
+                Mode::Play => !base.play.skill.is_empty(),
+                _ => true,
+            })
+        }),
+        ..Snapshot::default()
+    };
     while !stop.load(Ordering::Acquire) {
         while let Some(s) = snaps.pop() {
             last = s;
@@ -369,14 +382,14 @@ fn serve(
         let msg = match r.kind {
             kind::STATUS => None,
             kind::SET_MODE => match mode_from_code(r.mode) {
-                // refused only once the loop has said what it has (its first status)
+                // refused when the mode has nothing to run (from the configuration until the
+                // loop's first snapshot, then from the loop)
                 Some(m)
-                    if last.status.ticks > 0
-                        && !last
-                            .available
-                            .get(r.mode as usize)
-                            .copied()
-                            .unwrap_or(false) =>
+                    if !last
+                        .available
+                        .get(r.mode as usize)
+                        .copied()
+                        .unwrap_or(false) =>
                 {
                     eprintln!(
                         "pbd-ctrl control service: mode {}: nothing to run (no [[script]], [dmp] path, [teach] skill or [play] skill)",

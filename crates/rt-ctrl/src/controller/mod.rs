@@ -279,7 +279,7 @@ impl Controller {
         let text = if cfg.urdf.is_empty() {
             DEFAULT_URDF
         } else {
-            urdf_text = std::fs::read_to_string(&cfg.urdf)
+            urdf_text = crate::config::read_input(std::path::Path::new(&cfg.urdf))
                 .map_err(|e| pbd_dualarm::DualArmError::Parse(format!("{}: {e}", cfg.urdf)))?;
             &urdf_text
         };
@@ -323,7 +323,8 @@ impl Controller {
                 path: cfg.dmp.path.clone(),
                 detail,
             };
-            let text = std::fs::read_to_string(&cfg.dmp.path).map_err(|e| err(e.to_string()))?;
+            let text = crate::config::read_input(std::path::Path::new(&cfg.dmp.path))
+                .map_err(|e| err(e.to_string()))?;
             let (d, steps, posture) = reference_dmp(&text).map_err(err)?;
             Some(dmp::Dmp::new(d, steps, posture, cfg.dmp.nu))
         };
@@ -345,7 +346,8 @@ impl Controller {
                 path: cfg.play.skill.clone(),
                 detail,
             };
-            let text = std::fs::read_to_string(&cfg.play.skill).map_err(|e| err(e.to_string()))?;
+            let text = crate::config::read_input(std::path::Path::new(&cfg.play.skill))
+                .map_err(|e| err(e.to_string()))?;
             let (skill, w) = play::PlaySkill::from_json(&text).map_err(err)?;
             warnings.extend(
                 w.into_iter()
