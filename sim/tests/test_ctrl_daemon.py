@@ -268,6 +268,29 @@ def test_control_service(pbd_ctrl, prefix, tmp_path):
     assert kinds.count(5) >= 4  # service requests logged
 
 
+def test_status_and_stop_while_the_plant_is_stalled(pbd_ctrl, prefix, tmp_path):
+    """A stalled plant: `ctl status` says safe hold (not the last healthy snapshot) and `ctl
+    stop` ends the run without the plant coming back."""
+    proc = start_daemon(pbd_ctrl, prefix, str(tmp_path / "stall.mcap"))
+    try:
+        plant = FakePlant(prefix)
+        for _ in range(200):  # healthy: the last snapshot before the stall says no safe hold
+            assert plant.tick() != MODE_HOLD
+        time.sleep(0.5)  # the plant stalls (watchdog: 4 ticks)
+        rc, st, _ = ctl(pbd_ctrl, prefix, "status")
+        assert rc == 0 and st["safe_hold"], st
+        t0 = time.monotonic()
+        assert ctl(pbd_ctrl, prefix, "stop")[0] == 0
+        out, err = proc.communicate(timeout=20)
+        assert time.monotonic() - t0 < 2.0
+        assert proc.returncode == 0 and '"ended_by":"stop-request"' in out, out + err
+        plant.ep.close()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
 def test_bad_config_is_a_typed_error(pbd_ctrl, tmp_path):
     cfg = tmp_path / "bad.toml"
     cfg.write_text("[gains]\nk_pos = 'stiff'\n")

@@ -504,6 +504,17 @@ pub fn run_loop(
                     ended_by = "idle-timeout";
                     break;
                 }
+                // the control service while the plant is silent: status (safe hold) is
+                // current and a stop acts now, not when the plant resumes
+                status.faults = lp.faults;
+                if commands.poll(ctrl, &mut lp.events, &status) {
+                    lp.flush_events();
+                    ended_by = "stop-request";
+                    break;
+                }
+                if !lp.events.is_empty() {
+                    lp.flush_events();
+                }
                 if paced {
                     deadline = pacing::now_ns() + period_ns;
                 }
