@@ -652,9 +652,9 @@ pub struct PlayConfig {
     /// its URDF limit (see docs/playback.md).
     pub velocity_fraction: f64,
     /// Null-space posture gain of play mode, `qdot_0 = k_posture (q_posture(x) - q)` [1/s],
-    /// 0..=50. Stiffer than `gains.k_posture`: where the posture path turns a wrist through
-    /// its alignment (LWR joint 6 through 0), a loose pull lets the wrist take the other branch,
-    /// half a turn of joints 5 and 7 (see docs/playback.md).
+    /// 0..=50 (default 6, stiffer than `gains.k_posture`; where the posture path turns a wrist
+    /// through its alignment the gain decides which branch the wrist takes, see
+    /// docs/playback.md).
     pub k_posture: f64,
 }
 
@@ -677,7 +677,7 @@ impl Default for PlayConfig {
             w_a_schedule: true,
             force_gain: [0.0; 12],
             velocity_fraction: 0.8,
-            k_posture: 8.0,
+            k_posture: 6.0,
         }
     }
 }
