@@ -278,7 +278,11 @@ impl<S: TransformationSystem> Dmp<S> {
             // Outside [x_T, 1] the active system is settled at its goal, which is the other
             // system's start: restart the other one there.
             state.phase = state.phase.clamp(x_end, 1.0);
-            S::mirror(&mut state.system);
+            let (from, to) = match wanted {
+                Direction::Forward => (&self.reverse, &self.forward),
+                Direction::Reverse => (&self.forward, &self.reverse),
+            };
+            from.mirror(to, &mut state.system);
             state.direction = wanted;
         }
         state.speed_over_tau = nu.abs() / self.tau;

@@ -46,8 +46,8 @@ pub use encoder::PhaseSignal;
 pub use error::DmpError;
 pub use settings::{DmpSettings, MAX_BASIS};
 pub use system::{
-    Activations, FitContext, OrientationState, OrientationSystem, Pair, TransformationSystem,
-    VectorState, VectorSystem,
+    unwrap_rotation, Activations, FitContext, OrientationState, OrientationSystem, Pair,
+    TransformationSystem, VectorState, VectorSystem,
 };
 
 use nalgebra::Vector3;

@@ -61,8 +61,9 @@ pub trait TransformationSystem: Clone + Debug + Serialize + DeserializeOwned {
     fn start_state(&self) -> Self::State;
     /// One semi-implicit Euler step of eq. 6-9 with `h = |nu| dt / tau`.
     fn step(&self, settings: &DmpSettings, state: &mut Self::State, act: &Activations<'_>, h: f64);
-    /// Maps a state onto the time-reversed system at the same pose: velocities change sign.
-    fn mirror(state: &mut Self::State);
+    /// Maps a state of this system onto the time-reversed system `to` at the same pose:
+    /// velocities change sign (and an orientation's goal error moves to `to`'s goal).
+    fn mirror(&self, to: &Self, state: &mut Self::State);
     /// Checks a deserialised system against the basis size.
     fn check(&self, n_basis: usize) -> Result<(), DmpError>;
     /// The forcing weights, one row of `N` per dimension (for comparisons and analysis).
@@ -187,7 +188,7 @@ impl TransformationSystem for VectorSystem {
         }
     }
 
-    fn mirror(state: &mut VectorState) {
+    fn mirror(&self, _: &Self, state: &mut VectorState) {
         state.z.iter_mut().for_each(|z| *z = -*z);
     }
 
@@ -210,19 +211,48 @@ impl TransformationSystem for VectorSystem {
     }
 }
 
-/// The orientation system of eq. 8-9 on unit quaternions.
+/// The rotation vector of the same rotation as `e` (`|e| <= pi`, as `rotation_error` gives
+/// it) nearest `reference`: `(|e| + 2 pi k) e / |e|` for the integer `k` that fits best (about
+/// `reference`'s direction when `e` is zero). A path that turns more than 180 degrees keeps
+/// its goal error continuous this way, beyond pi.
+pub fn unwrap_rotation(e: &Vector3<f64>, reference: &Vector3<f64>) -> Vector3<f64> {
+    let theta = e.norm();
+    let axis = if theta > 1e-12 {
+        e / theta
+    } else if reference.norm() > 1e-12 {
+        reference.normalize()
+    } else {
+        return *e;
+    };
+    let u = reference.dot(&axis);
+    let k = ((u - theta) / std::f64::consts::TAU).round();
+    axis * (theta + std::f64::consts::TAU * k)
+}
+
+/// The orientation system of eq. 8-9 on unit quaternions. The goal error is
+/// `2 log(g * conj(q))` continued along the path (a demonstration that turns more than 180
+/// degrees has a goal error beyond pi, which the shortest-path logarithm cannot represent):
+/// the fit unwraps it backwards from the goal ([`unwrap_rotation`]), keeps the
+/// error at the start (`start_error`), and a rollout carries the error in its state and
+/// unwraps each step's logarithm next to the last one.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OrientationSystem {
     start: Quat,
     goal: Quat,
     weights: Vec<Vec<f64>>,
+    /// The continued goal error at the start (`|e| > pi` for a path turning more than 180
+    /// degrees); files written before it existed read the shortest one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    start_error: Option<[f64; 3]>,
 }
 
-/// `q` and `eta = tau omega` (world-frame angular velocity at nominal speed) of eq. 8-9.
+/// `q`, `eta = tau omega` (world-frame angular velocity at nominal speed) of eq. 8-9, and the
+/// continued goal error `e` the last step used.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OrientationState {
     pub q: Quat,
     pub eta: Vector3<f64>,
+    pub e: Vector3<f64>,
 }
 
 impl OrientationSystem {
@@ -231,6 +261,12 @@ impl OrientationSystem {
     }
     pub fn goal(&self) -> Quat {
         self.goal
+    }
+    /// The continued goal error at the start.
+    pub fn start_error(&self) -> Vector3<f64> {
+        self.start_error
+            .map(Vector3::from)
+            .unwrap_or_else(|| rotation_error(&self.goal, &self.start))
     }
 }
 
@@ -247,19 +283,27 @@ impl TransformationSystem for OrientationSystem {
         let domega = differentiate(ctx.times, &omega, 3);
         let goal = *samples[samples.len() - 1];
         let (az, bz, tau) = (ctx.settings.alpha_z, ctx.settings.beta_z, ctx.tau);
+        // the goal error continued backwards from the goal (0 there) along the demonstration
+        let mut errors = vec![Vector3::zeros(); samples.len()];
+        let mut next = Vector3::zeros();
+        for (k, q) in samples.iter().enumerate().rev() {
+            next = unwrap_rotation(&rotation_error(&goal, q), &next);
+            errors[k] = next;
+        }
         let mut targets = Vec::with_capacity(samples.len() * 3);
-        for (k, q) in samples.iter().enumerate() {
-            // eq. 8 solved for f; the goal error 2 log(g * conj(q)) on the shortest path
-            let e = rotation_error(&goal, q);
+        for (k, e) in errors.iter().enumerate() {
+            // eq. 8 solved for f
             for d in 0..3 {
                 let i = 3 * k + d;
                 targets.push(tau * tau * domega[i] - az * (bz * e[d] - tau * omega[i]));
             }
         }
+        let e0 = errors[0];
         Ok(Self {
             start: *samples[0],
             goal,
             weights: ctx.regression.solve(&targets, 3),
+            start_error: Some([e0.x, e0.y, e0.z]),
         })
     }
 
@@ -267,11 +311,13 @@ impl TransformationSystem for OrientationSystem {
         OrientationState {
             q: self.start,
             eta: Vector3::zeros(),
+            e: self.start_error(),
         }
     }
 
     fn step(&self, s: &DmpSettings, state: &mut OrientationState, act: &Activations<'_>, h: f64) {
-        let e = rotation_error(&self.goal, &state.q);
+        let e = unwrap_rotation(&rotation_error(&self.goal, &state.q), &state.e);
+        state.e = e;
         for d in 0..3 {
             let f = act.forcing(&self.weights[d]);
             state.eta[d] += h * (s.alpha_z * (s.beta_z * e[d] - state.eta[d]) + f);
@@ -280,11 +326,18 @@ impl TransformationSystem for OrientationSystem {
         state.q = Quat::exp(&(0.5 * h * state.eta)) * state.q;
     }
 
-    fn mirror(state: &mut OrientationState) {
+    fn mirror(&self, to: &Self, state: &mut OrientationState) {
         state.eta = -state.eta;
+        // the error to `to`'s goal (this system's start) continues this system's error minus
+        // its whole turn (exact for a turn about a fixed axis)
+        let reference = state.e - self.start_error();
+        state.e = unwrap_rotation(&rotation_error(&to.goal, &state.q), &reference);
     }
 
     fn check(&self, n_basis: usize) -> Result<(), DmpError> {
+        if let Some(e) = self.start_error {
+            check_finite("orientation start_error", &e, 3)?;
+        }
         check_weights("orientation weights", &self.weights, 3, n_basis)
     }
 
@@ -328,9 +381,9 @@ impl<A: TransformationSystem, B: TransformationSystem> TransformationSystem for 
         self.second.step(s, &mut state.1, act, h);
     }
 
-    fn mirror(state: &mut Self::State) {
-        A::mirror(&mut state.0);
-        B::mirror(&mut state.1);
+    fn mirror(&self, to: &Self, state: &mut Self::State) {
+        self.first.mirror(&to.first, &mut state.0);
+        self.second.mirror(&to.second, &mut state.1);
     }
 
     fn check(&self, n_basis: usize) -> Result<(), DmpError> {
