@@ -9,6 +9,7 @@ pub const MAX_BASIS: usize = 500;
 /// (the paper's ref. [14]): `alpha_z = 48`, `beta_z = alpha_z / 4` (critically damped),
 /// `alpha_x = 2`, 50 basis functions.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DmpSettings {
     /// `alpha_z` of eq. 6 and 8.
     pub alpha_z: f64,

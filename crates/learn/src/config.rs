@@ -50,6 +50,7 @@ const BARRIER_RANGE: f64 = 0.35;
 
 /// Settings of the initial-configuration search.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ConfigSettings {
     /// Joint-limit margin enforced by the QP (deg).
     pub margin_deg: f64,
@@ -105,6 +106,7 @@ impl Default for ConfigSettings {
 
 /// What a configuration achieves along the task.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PathReport {
     /// The initial configuration (dof order of the model).
     pub q0: Vec<f64>,

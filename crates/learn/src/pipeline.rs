@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 
 /// Settings of the pipeline, builder-style with sensible defaults.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LearnSettings {
     /// Uniform resampling rate of every demo and of the nominal (Hz).
     pub rate: f64,
@@ -867,6 +868,7 @@ pub fn smooth(nominal: &Nominal, sigma: f64) -> Nominal {
 
 /// One segment of the rough task plan.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Segment {
     pub label: String,
     /// Start and end on the nominal time axis (s).

@@ -16,6 +16,7 @@ pub const SKILL_FORMAT: &str = "pbd-skill";
 
 /// Per-phase spread of the demonstrations around the nominal (the refinement tube's bound).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PhaseSpread {
     /// Phase `x` of each entry (eq. 10; decreasing from 1).
     pub phase: Vec<f64>,
@@ -33,6 +34,7 @@ pub struct PhaseSpread {
 
 /// The robot's initial configuration and what it achieves along the learned task.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct InitialConfiguration {
     pub joint_names: Vec<String>,
     /// Joint positions (rad), `joint_names` order.
@@ -96,6 +98,7 @@ impl InitialConfiguration {
 
 /// What kinesthetic refinement adds later; all empty after learning from observation.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Refinement {
     /// Learned speed profile `nu(x)` (eq. 16); absent means `nu = 1`.
     pub nu: Option<PhaseSignal>,
@@ -111,6 +114,7 @@ pub struct Refinement {
 
 /// One demonstration that went into the skill.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DemoInfo {
     pub name: String,
     pub subject: String,
@@ -124,6 +128,7 @@ pub struct DemoInfo {
 
 /// Where the skill came from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Provenance {
     pub tool: String,
     pub version: String,
@@ -141,6 +146,7 @@ pub struct Provenance {
 /// A gripper command along the task (for playback): both grippers open at the start of the
 /// `release` segment.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GripperEvent {
     /// Phase at which the command is given (eq. 10).
     pub x: f64,
@@ -170,6 +176,7 @@ impl GripperEvent {
 
 /// A learned bi-manual skill.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Skill {
     pub format: String,
     pub format_version: u32,
@@ -226,7 +233,93 @@ impl Skill {
             }
             None => return Err(LearnError::Skill("missing `format_version`".into())),
         }
-        serde_json::from_value(v).map_err(|e| LearnError::Skill(e.to_string()))
+        let skill: Skill =
+            serde_json::from_value(v).map_err(|e| LearnError::Skill(e.to_string()))?;
+        skill.validate()?;
+        Ok(skill)
+    }
+
+    /// The consistency checks a deserialised skill must pass beyond its types: lengths that
+    /// must agree, finite numbers, times and phases in range, known gripper commands and the
+    /// dimensions of the refinement profiles. The error names the field.
+    pub fn validate(&self) -> Result<(), LearnError> {
+        let bad = |what: String| Err(LearnError::Skill(what));
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let ic = &self.initial_configuration;
+        let n = ic.joint_names.len();
+        if ic.q.len() != n || !finite(&ic.q) {
+            return bad(format!(
+                "initial_configuration.q: {} values for {n} joints, or not finite",
+                ic.q.len()
+            ));
+        }
+        if ic.posture.iter().any(|r| r.len() != n || !finite(r))
+            || ic.posture_phases.len() != ic.posture.len()
+        {
+            return bad(
+                "initial_configuration.posture: rows of the joint count, one phase each".into(),
+            );
+        }
+        let tau = self.dmp.tau();
+        for (i, s) in self.segments.iter().enumerate() {
+            let times_ok = s.t_start.is_finite()
+                && s.t_end.is_finite()
+                && 0.0 <= s.t_start
+                && s.t_start <= s.t_end
+                && s.t_end <= tau * (1.0 + 1e-9);
+            let phases_ok = (0.0..=1.0).contains(&s.x_start)
+                && (0.0..=1.0).contains(&s.x_end)
+                && s.x_end <= s.x_start;
+            if !times_ok || !phases_ok {
+                return bad(format!(
+                    "segments[{i}] `{}`: times must be 0 <= t_start <= t_end <= tau ({tau} s) and phases 1 >= x_start >= x_end >= 0",
+                    s.label
+                ));
+            }
+        }
+        for (i, g) in self.gripper.iter().enumerate() {
+            if !["left", "right", "both"].contains(&g.arm.as_str())
+                || !["open", "close"].contains(&g.action.as_str())
+                || !(0.0..=1.0).contains(&g.x)
+                || !g.t.is_finite()
+            {
+                return bad(format!(
+                    "gripper[{i}]: arm left/right/both, action open/close, x in [0, 1]"
+                ));
+            }
+        }
+        let sp = &self.spread;
+        let m = sp.phase.len();
+        let lengths = [
+            sp.time.len(),
+            sp.p_a.len(),
+            sp.p_r.len(),
+            sp.q_a.len(),
+            sp.q_r.len(),
+            sp.time_spread.len(),
+        ];
+        if lengths.iter().any(|&l| l != m) {
+            return bad(format!(
+                "spread: every column needs {m} entries (phase), got {lengths:?}"
+            ));
+        }
+        let r = &self.refinement;
+        for (name, signal, dim) in [
+            ("nu", &r.nu, 1),
+            ("force", &r.force, 12),
+            ("stiffness", &r.stiffness, 6),
+            ("w_a", &r.w_a, 6),
+        ] {
+            if let Some(s) = signal {
+                if s.dim() != dim {
+                    return bad(format!(
+                        "refinement.{name}: {} dimensions, expected {dim}",
+                        s.dim()
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Writes the skill file.

@@ -233,6 +233,27 @@ fn unknown_skill_version_and_malformed_skill_are_typed_errors() {
         Skill::from_json("not json"),
         Err(pbd_learn::LearnError::Skill(_))
     ));
+    // loose content: each refused, the message naming the field
+    let good: serde_json::Value = serde_json::from_str(&l.skill.to_json()).unwrap();
+    assert!(Skill::from_json(&good.to_string()).is_ok());
+    let edits: [(&str, fn(&mut serde_json::Value)); 6] = [
+        ("surprise", |v| v["surprise"] = 1.into()),
+        ("surprise", |v| v["dmp"]["settings"]["surprise"] = 1.into()),
+        ("initial_configuration.q", |v| {
+            v["initial_configuration"]["q"].as_array_mut().unwrap().pop();
+        }),
+        ("segments[0]", |v| v["segments"][0]["t_end"] = (-1.0).into()),
+        ("spread", |v| {
+            v["spread"]["q_a"].as_array_mut().unwrap().pop();
+        }),
+        ("gripper[0]", |v| v["gripper"][0]["action"] = "squeeze".into()),
+    ];
+    for (field, edit) in edits {
+        let mut v = good.clone();
+        edit(&mut v);
+        let e = Skill::from_json(&v.to_string()).unwrap_err().to_string();
+        assert!(e.contains(field), "{field}: {e}");
+    }
 }
 
 #[test]
