@@ -236,7 +236,8 @@ fn unknown_skill_version_and_malformed_skill_are_typed_errors() {
     // loose content: each refused, the message naming the field
     let good: serde_json::Value = serde_json::from_str(&l.skill.to_json()).unwrap();
     assert!(Skill::from_json(&good.to_string()).is_ok());
-    let edits: [(&str, fn(&mut serde_json::Value)); 6] = [
+    type Edit = fn(&mut serde_json::Value);
+    let edits: [(&str, Edit); 6] = [
         ("surprise", |v| v["surprise"] = 1.into()),
         ("surprise", |v| v["dmp"]["settings"]["surprise"] = 1.into()),
         ("initial_configuration.q", |v| {
