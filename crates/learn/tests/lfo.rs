@@ -241,13 +241,18 @@ fn unknown_skill_version_and_malformed_skill_are_typed_errors() {
         ("surprise", |v| v["surprise"] = 1.into()),
         ("surprise", |v| v["dmp"]["settings"]["surprise"] = 1.into()),
         ("initial_configuration.q", |v| {
-            v["initial_configuration"]["q"].as_array_mut().unwrap().pop();
+            v["initial_configuration"]["q"]
+                .as_array_mut()
+                .unwrap()
+                .pop();
         }),
         ("segments[0]", |v| v["segments"][0]["t_end"] = (-1.0).into()),
         ("spread", |v| {
             v["spread"]["q_a"].as_array_mut().unwrap().pop();
         }),
-        ("gripper[0]", |v| v["gripper"][0]["action"] = "squeeze".into()),
+        ("gripper[0]", |v| {
+            v["gripper"][0]["action"] = "squeeze".into()
+        }),
     ];
     for (field, edit) in edits {
         let mut v = good.clone();

@@ -291,8 +291,8 @@ impl<In: WireMessage, Out: WireMessage> Endpoint<In, Out> {
     fn recv(&mut self, out: &mut In, timeout: Duration) -> Result<bool, PlantError> {
         let deadline = Instant::now() + timeout;
         loop {
-            // SIGINT/SIGTERM (the flag of iceoryx2's handler, an atomic swap): noticed on the
-            // tick it arrives, whether or not the wait below is interrupted by it
+            // SIGINT/SIGTERM (`crate::signals`, an atomic load): noticed on the tick it
+            // arrives, whether or not the wait below is interrupted by it
             if crate::signals::termination_requested() {
                 return Err(PlantError::Interrupted);
             }

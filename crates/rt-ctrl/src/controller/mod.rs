@@ -509,12 +509,12 @@ impl Controller {
         self.players.teach.as_ref().map(|t| t.teach.status())
     }
 
-    /// Play-mode progress, if play mode is set up.
     /// Ticks on which the velocity brake of the Cartesian law acted (`gains.velocity_guard`).
     pub fn velocity_braked(&self) -> u64 {
         self.robot.velocity_braked
     }
 
+    /// Play-mode progress, if play mode is set up.
     pub fn play_status(&self) -> Option<PlayStatus> {
         self.players.play.as_ref().map(|p| p.status())
     }
