@@ -93,6 +93,10 @@ def calibration_skill(base_skill: pathlib.Path, out: pathlib.Path, tcps) -> path
     sk = json.loads(base_skill.read_text())
     sk["dmp"] = json.loads(model.to_json())
     sk["gripper"] = []
+    # the plan of the new DMP: one segment, the press (a skill's segments lie within its DMP)
+    tau, alpha = sk["dmp"]["tau"], sk["dmp"]["settings"]["alpha_x"]
+    sk["segments"] = [{"label": "press", "t_start": 0.0, "t_end": tau, "x_start": 1.0,
+                       "x_end": float(np.exp(-alpha))}]
     path = out / "fixture_skill.json"
     path.write_text(json.dumps(sk))
     return path
