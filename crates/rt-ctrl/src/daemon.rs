@@ -303,6 +303,21 @@ impl Loop {
             s.log(r);
         }
     }
+    /// The control service's turn (`commands.poll`), then the events it caused are logged;
+    /// `true` when it asked the loop to stop.
+    fn serve(
+        &mut self,
+        commands: &mut dyn Commands,
+        ctrl: &mut Controller,
+        status: &LoopStatus,
+    ) -> bool {
+        let stop = commands.poll(ctrl, &mut self.events, status);
+        if stop || !self.events.is_empty() {
+            self.flush_events();
+        }
+        stop
+    }
+
     /// Logs and clears the pending events.
     fn flush_events(&mut self) {
         let (seq, t) = (self.seq, self.sim_time);
@@ -507,13 +522,9 @@ pub fn run_loop(
                 // the control service while the plant is silent: status (safe hold) is
                 // current and a stop acts now, not when the plant resumes
                 status.faults = lp.faults;
-                if commands.poll(ctrl, &mut lp.events, &status) {
-                    lp.flush_events();
+                if lp.serve(commands, ctrl, &status) {
                     ended_by = "stop-request";
                     break;
-                }
-                if !lp.events.is_empty() {
-                    lp.flush_events();
                 }
                 if paced {
                     deadline = pacing::now_ns() + period_ns;
@@ -603,13 +614,9 @@ pub fn run_loop(
                 faults: lp.faults,
                 tracking_error: reference.tracking_error,
             };
-            if commands.poll(ctrl, &mut lp.events, &status) {
-                lp.flush_events();
+            if lp.serve(commands, ctrl, &status) {
                 ended_by = "stop-request";
                 break;
-            }
-            if !lp.events.is_empty() {
-                lp.flush_events();
             }
         }
         if paced && ticks == 1 {

@@ -68,29 +68,12 @@ impl PlaySkill {
                 skill.provenance.robot
             ));
         }
-        if ic.q.len() != ic.joint_names.len() || ic.q.iter().any(|v| !v.is_finite()) {
-            return Err("initial_configuration.q: wrong length or not finite".into());
-        }
+        // `Skill::from_json` checked the lengths of `q` and the dimensions of the profiles
         let start_q: [f64; N_JOINTS] = std::array::from_fn(|i| {
             let k = ic.joint_names.iter().position(|n| n == WIRE_JOINTS[i]);
             k.map_or(0.0, |k| ic.q[k])
         });
         let r = &skill.refinement;
-        for (name, signal, dim) in [
-            ("nu", &r.nu, 1),
-            ("stiffness", &r.stiffness, 6),
-            ("force", &r.force, 12),
-            ("w_a", &r.w_a, 6),
-        ] {
-            if let Some(s) = signal {
-                if s.dim() != dim {
-                    return Err(format!(
-                        "refinement.{name}: {} dimensions, expected {dim}",
-                        s.dim()
-                    ));
-                }
-            }
-        }
         let mut warnings = Vec::new();
         let absent: Vec<&str> = [
             ("nu", r.nu.is_none()),
