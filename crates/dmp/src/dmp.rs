@@ -252,7 +252,8 @@ impl<S: TransformationSystem> Dmp<S> {
 
     /// Advances `state` by `dt >= 0` seconds at speed scale `nu` (eq. 6-10, 18): `nu > 0`
     /// forward, `nu = 0` holds the state exactly, `nu < 0` backward along the same path.
-    /// Does not allocate.
+    /// `alpha_z |nu| dt / tau <= 1` (e.g. `|nu| <= 416` at 0.5 ms for a 10 s skill), else
+    /// [`DmpError::StepTooLong`]. Does not allocate.
     pub fn step(&self, state: &mut DmpState<S>, dt: f64, nu: f64) -> Result<(), DmpError> {
         if !(dt.is_finite() && dt >= 0.0) {
             return Err(DmpError::BadStep {
@@ -265,6 +266,11 @@ impl<S: TransformationSystem> Dmp<S> {
                 name: "nu",
                 value: nu,
             });
+        }
+        let ratio = self.settings.alpha_z * nu.abs() * dt / self.tau;
+        if ratio > 1.0 {
+            // the semi-implicit Euler step of eq. 6-9 diverges beyond this
+            return Err(DmpError::StepTooLong { nu, dt, ratio });
         }
         let wanted = if nu > 0.0 {
             Direction::Forward

@@ -29,6 +29,15 @@ pub enum DmpError {
     },
     #[error("step input `{name}` = {value} is invalid (must be finite{})", if *name == "dt" { " and >= 0" } else { "" })]
     BadStep { name: &'static str, value: f64 },
+    /// A step too long for the explicit integration: `alpha_z |nu| dt / tau` must be <= 1.
+    #[error(
+        "step too long: alpha_z |nu| dt / tau = {ratio:.3} (must be <= 1; nu = {nu}, dt = {dt} s)"
+    )]
+    StepTooLong { nu: f64, dt: f64, ratio: f64 },
+    /// A value of a loaded DMP beyond the plausible range (weights within 1e12, positions
+    /// within 1e6).
+    #[error("{what} has a value beyond {bound:e}")]
+    OutOfRange { what: &'static str, bound: f64 },
     #[error(
         "file format version {found} is not supported (this library reads version {supported})"
     )]

@@ -92,6 +92,19 @@ fn check_weights(
             });
         }
         check_finite(what, w, 1)?;
+        check_bound(what, w, MAX_WEIGHT)?;
+    }
+    Ok(())
+}
+
+/// Largest forcing weight a loaded DMP may have (fitted ones are below 1e6).
+const MAX_WEIGHT: f64 = 1e12;
+/// Largest coordinate of a start or goal [m].
+const MAX_COORDINATE: f64 = 1e6;
+
+fn check_bound(what: &'static str, values: &[f64], bound: f64) -> Result<(), DmpError> {
+    if values.iter().any(|v| v.abs() > bound) {
+        return Err(DmpError::OutOfRange { what, bound });
     }
     Ok(())
 }
@@ -203,6 +216,8 @@ impl TransformationSystem for VectorSystem {
         }
         check_finite("start", &self.start, dim)?;
         check_finite("goal", &self.goal, dim)?;
+        check_bound("start", &self.start, MAX_COORDINATE)?;
+        check_bound("goal", &self.goal, MAX_COORDINATE)?;
         check_weights("vector weights", &self.weights, dim, n_basis)
     }
 
@@ -337,6 +352,7 @@ impl TransformationSystem for OrientationSystem {
     fn check(&self, n_basis: usize) -> Result<(), DmpError> {
         if let Some(e) = self.start_error {
             check_finite("orientation start_error", &e, 3)?;
+            check_bound("orientation start_error", &e, MAX_COORDINATE)?;
         }
         check_weights("orientation weights", &self.weights, 3, n_basis)
     }

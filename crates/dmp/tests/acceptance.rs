@@ -344,3 +344,33 @@ fn non_uniform_time_stamps_are_handled() {
     println!("non-uniform grid: max position error {:.3} mm", worst * 1e3);
     assert!(worst <= 1e-3);
 }
+
+#[test]
+fn a_step_too_long_and_absurd_loaded_values_are_typed_errors() {
+    let (dmp, _, _, _) = fit_smooth_demo(DmpSettings::default());
+    let mut state = dmp.start_state();
+    dmp.step(&mut state, DT, 1.0).unwrap();
+    let before = state.clone();
+    // alpha_z |nu| dt / tau = 48 * 1000 * 1e-3 / 2 = 24: the explicit step would diverge (NaN)
+    match dmp.step(&mut state, DT, 1000.0) {
+        Err(DmpError::StepTooLong { nu, ratio, .. }) => {
+            assert_eq!(nu, 1000.0);
+            assert!(ratio > 1.0);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(state, before, "a refused step leaves the state as it was");
+    // a loaded weight of 1e300 or a goal of 1e308 rolled out NaN before it was bounded
+    let text = dmp.to_json();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["forward"]["first"]["weights"][0][3] = serde_json::json!(1e300);
+    let e = CartesianDmp::from_json(&v.to_string()).unwrap_err();
+    assert!(matches!(e, DmpError::OutOfRange { .. }), "{e}");
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["forward"]["first"]["goal"][1] = serde_json::json!(1e308);
+    let e = CartesianDmp::from_json(&v.to_string()).unwrap_err();
+    assert!(
+        matches!(e, DmpError::OutOfRange { what: "goal", .. }),
+        "{e}"
+    );
+}
