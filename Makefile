@@ -8,7 +8,7 @@ export PATH := $(VENV)/bin:$(PATH)
 # One cargo profile (release) for tests, benches and the wheel: nothing is built twice.
 CARGO_PROFILE := --release
 
-.PHONY: demo test bench wheel venv develop rust-test py-test lint clean
+.PHONY: demo test bench wheel venv develop rust-test py-test lint clean fuzz fuzz-smoke
 
 $(VENV)/.installed: requirements.txt
 	python3 -m venv $(VENV)
@@ -49,7 +49,31 @@ rust-test: venv
 py-test: develop
 	$(PY) -m pytest -q tests sim
 
-test: lint rust-test py-test
+test: lint rust-test py-test fuzz-smoke
+
+# Fuzzing (cargo-fuzz on the nightly toolchain, installed into .tools): every file format and the
+# control-service request, fuzz/fuzz_targets/. New inputs go to out/fuzz/<target>; the seeds in
+# fuzz/corpus/<target> are kept in the repository; a crash is written to fuzz/artifacts/<target>.
+FUZZ_TARGETS := urdf demo skill dmp scenario control
+TOOLS := $(CURDIR)/.tools
+CARGO_FUZZ := cd fuzz && PATH=$(TOOLS)/bin:$$PATH cargo +nightly fuzz
+FUZZ_RUNS ?= 100000
+
+$(TOOLS)/bin/cargo-fuzz:
+	cargo install --quiet --locked cargo-fuzz --version 0.13.2 --root $(TOOLS)
+
+# at least FUZZ_RUNS executions of each target, 0 crashes (make fuzz FUZZ_RUNS=1000000 for more)
+fuzz: $(TOOLS)/bin/cargo-fuzz
+	$(CARGO_FUZZ) build -O
+	set -o pipefail; for t in $(FUZZ_TARGETS); do mkdir -p out/fuzz/$$t; echo "fuzz $$t"; \
+		($(CARGO_FUZZ) run -O $$t ../out/fuzz/$$t corpus/$$t -- -runs=$(FUZZ_RUNS) -print_final_stats=1 2>&1 \
+			| grep -E 'stat::number_of_executed_units|SUMMARY|panicked|Done') || exit 1; done
+
+# a few seconds of each target (make test)
+fuzz-smoke: $(TOOLS)/bin/cargo-fuzz
+	$(CARGO_FUZZ) build -O
+	set -o pipefail; for t in $(FUZZ_TARGETS); do mkdir -p out/fuzz/$$t; echo "fuzz smoke $$t"; \
+		($(CARGO_FUZZ) run -O $$t ../out/fuzz/$$t corpus/$$t -- -max_total_time=3 2>&1 | tail -1) || exit 1; done
 
 bench: develop $(VENV)/.installed-bench
 	cargo bench --workspace
@@ -61,4 +85,4 @@ wheel: venv
 
 clean:
 	cargo clean
-	rm -rf $(VENV) out dist
+	rm -rf $(VENV) out dist fuzz/target

@@ -117,7 +117,8 @@ pub struct ControlResponse {
     pub play_nu_scale: f64,
 }
 
-enum ToLoop {
+/// A checked command on its way to the loop ([`vet`]).
+pub enum ToLoop {
     SetMode(Mode),
     Gripper([u64; 2]),
     Script(Box<ScriptBuffers>),
@@ -281,21 +282,20 @@ fn mode_from_code(c: u64) -> Option<Mode> {
     .find(|m| m.code() == c)
 }
 
-fn load_script(bytes: &[u8], base: &Config) -> Result<Vec<Segment>, String> {
-    let path = std::str::from_utf8(bytes).map_err(|e| e.to_string())?;
+fn load_script(bytes: &[u8]) -> Result<Vec<Segment>, String> {
+    let path = std::str::from_utf8(bytes).map_err(|e| format!("script path: {e}"))?;
     let text = crate::config::read_input(std::path::Path::new(path))
         .map_err(|e| format!("{path}: {e}"))?;
     let mut cfg = Config::from_toml(&text, path).map_err(|e| e.to_string())?;
     if cfg.script.is_empty() {
         return Err(format!("{path}: no [[script]] segments"));
     }
-    let _ = base;
     Ok(std::mem::take(&mut cfg.script))
 }
 
 /// A path the refined skill can be written to (checked by creating the file).
 fn writable_path(bytes: &[u8]) -> Result<std::path::PathBuf, String> {
-    let path = std::str::from_utf8(bytes).map_err(|e| e.to_string())?;
+    let path = std::str::from_utf8(bytes).map_err(|e| format!("path: {e}"))?;
     if path.is_empty() {
         return Err("empty path".into());
     }
@@ -379,91 +379,12 @@ fn serve(
             ok: 1,
             ..ControlResponse::default()
         };
-        let msg = match r.kind {
-            kind::STATUS => None,
-            kind::SET_MODE => match mode_from_code(r.mode) {
-                // refused when the mode has nothing to run (from the configuration until the
-                // loop's first snapshot, then from the loop)
-                Some(m)
-                    if !last
-                        .available
-                        .get(r.mode as usize)
-                        .copied()
-                        .unwrap_or(false) =>
-                {
-                    eprintln!(
-                        "pbd-ctrl control service: mode {}: nothing to run (no [[script]], [dmp] path, [teach] skill or [play] skill)",
-                        m.name()
-                    );
-                    resp.ok = 0;
-                    resp.error = 6;
-                    None
-                }
-                Some(m) => Some(ToLoop::SetMode(m)),
-                None => {
-                    resp.ok = 0;
-                    resp.error = 2;
-                    None
-                }
-            },
-            kind::GRIPPER if r.gripper.iter().all(|&g| g <= 1) => Some(ToLoop::Gripper(r.gripper)),
-            kind::GRIPPER => {
+        let msg = match vet(&r, &last.available()) {
+            Ok(m) => m,
+            Err(refusal) => {
+                eprintln!("pbd-ctrl control service: {}", refusal.reason);
                 resp.ok = 0;
-                resp.error = 3;
-                None
-            }
-            kind::LOAD_SCRIPT => {
-                let n = (r.path_len as usize).min(r.path.len());
-                match load_script(&r.path[..n], &base) {
-                    Ok(segs) => Some(ToLoop::Script(Box::new(ScriptBuffers::new(segs)))),
-                    Err(e) => {
-                        eprintln!("pbd-ctrl control service: {e}");
-                        resp.ok = 0;
-                        resp.error = 4;
-                        None
-                    }
-                }
-            }
-            kind::SAVE_SKILL if last.teach.is_none() => {
-                eprintln!("pbd-ctrl control service: save-skill: no teach mode ([teach] skill)");
-                resp.ok = 0;
-                resp.error = 6;
-                None
-            }
-            kind::SAVE_SKILL => {
-                let n = (r.path_len as usize).min(r.path.len());
-                match writable_path(&r.path[..n]) {
-                    Ok(p) => Some(ToLoop::SaveSkill(Some(Box::new(p)))),
-                    Err(e) => {
-                        eprintln!("pbd-ctrl control service: save-skill: {e}");
-                        resp.ok = 0;
-                        resp.error = 4;
-                        None
-                    }
-                }
-            }
-            kind::NU_SCALE if last.play.is_none() => {
-                eprintln!("pbd-ctrl control service: nu-scale: no play mode ([play] skill)");
-                resp.ok = 0;
-                resp.error = 6;
-                None
-            }
-            kind::NU_SCALE if r.value.is_finite() && r.value > 0.0 && r.value <= NU_SCALE_MAX => {
-                Some(ToLoop::NuScale(r.value))
-            }
-            kind::NU_SCALE => {
-                eprintln!(
-                    "pbd-ctrl control service: nu-scale {}: must be in (0, {NU_SCALE_MAX}]",
-                    r.value
-                );
-                resp.ok = 0;
-                resp.error = 7;
-                None
-            }
-            kind::STOP => Some(ToLoop::Stop),
-            _ => {
-                resp.ok = 0;
-                resp.error = 1;
+                resp.error = refusal.error;
                 None
             }
         };
@@ -506,6 +427,90 @@ fn serve(
             resp.play_nu_scale = p.nu_scale;
         }
         let _ = req.send_copy(resp);
+    }
+}
+
+/// What the loop has, as the service last heard it: which modes can be entered (by mode code)
+/// and whether teach and play mode are set up.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Availability {
+    /// `Controller::can_enter`, by mode code.
+    pub modes: [bool; 9],
+    /// Teach mode is set up (a `[teach] skill`).
+    pub teach: bool,
+    /// Play mode is set up (a `[play] skill`).
+    pub play: bool,
+}
+
+impl Snapshot {
+    fn available(&self) -> Availability {
+        Availability {
+            modes: self.available,
+            teach: self.teach.is_some(),
+            play: self.play.is_some(),
+        }
+    }
+}
+
+/// A refused request: the response's error code ([`ControlResponse::error`]) and the reason.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Refusal {
+    /// Error code, see [`ControlResponse::error`].
+    pub error: u64,
+    /// One line naming what was wrong.
+    pub reason: String,
+}
+
+fn refuse(error: u64, reason: impl Into<String>) -> Refusal {
+    Refusal {
+        error,
+        reason: reason.into(),
+    }
+}
+
+/// Checks one request off the loop and prepares what the loop applies: `Ok(None)` for a status
+/// request, `Ok(Some(..))` for a command, `Err` with the reason otherwise. Script files are read
+/// and parsed here (bounded by [`crate::config::read_input`]); a save path is checked by creating
+/// the file. Every field of the request is untrusted (it is fuzzed, `fuzz/`).
+pub fn vet(r: &ControlRequest, have: &Availability) -> Result<Option<ToLoop>, Refusal> {
+    let path = || &r.path[..(r.path_len as usize).min(r.path.len())];
+    match r.kind {
+        kind::STATUS => Ok(None),
+        kind::SET_MODE => match mode_from_code(r.mode) {
+            // refused when the mode has nothing to run (from the configuration until the
+            // loop's first snapshot, then from the loop)
+            Some(m) if !have.modes.get(r.mode as usize).copied().unwrap_or(false) => Err(refuse(
+                6,
+                format!(
+                    "mode {}: nothing to run (no [[script]], [dmp] path, [teach] skill or [play] skill)",
+                    m.name()
+                ),
+            )),
+            Some(m) => Ok(Some(ToLoop::SetMode(m))),
+            None => Err(refuse(2, format!("unknown mode code {}", r.mode))),
+        },
+        kind::GRIPPER if r.gripper.iter().all(|&g| g <= 1) => Ok(Some(ToLoop::Gripper(r.gripper))),
+        kind::GRIPPER => Err(refuse(
+            3,
+            format!("gripper commands {:?}: each must be 0 (open) or 1 (closed)", r.gripper),
+        )),
+        kind::LOAD_SCRIPT => load_script(path())
+            .map(|segs| Some(ToLoop::Script(Box::new(ScriptBuffers::new(segs)))))
+            .map_err(|e| refuse(4, e)),
+        kind::SAVE_SKILL if !have.teach => Err(refuse(6, "save-skill: no teach mode ([teach] skill)")),
+        kind::SAVE_SKILL => writable_path(path())
+            .map(|p| Some(ToLoop::SaveSkill(Some(Box::new(p)))))
+            .map_err(|e| refuse(4, format!("save-skill: {e}"))),
+        kind::NU_SCALE if !have.play => Err(refuse(6, "nu-scale: no play mode ([play] skill)")),
+        kind::NU_SCALE if r.value.is_finite() && r.value > 0.0 && r.value <= NU_SCALE_MAX => {
+            Ok(Some(ToLoop::NuScale(r.value)))
+        }
+        kind::NU_SCALE => Err(refuse(
+            7,
+            format!("nu-scale {:e}: must be in (0, {NU_SCALE_MAX}]", r.value),
+        )),
+        kind::STOP => Ok(Some(ToLoop::Stop)),
+        k => Err(refuse(1, format!("unknown request kind {k}"))),
     }
 }
 
