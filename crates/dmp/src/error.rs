@@ -9,7 +9,7 @@ pub enum DmpError {
         got: usize,
         min: usize,
     },
-    #[error("time stamps must be strictly increasing: t[{index}] = {next} after t[{}] = {prev}", index - 1)]
+    #[error("time stamps must be strictly increasing: t[{index}] = {next:?} after t[{}] = {prev:?}", index - 1)]
     TimeNotIncreasing { index: usize, prev: f64, next: f64 },
     #[error("{what}[{index}] is not finite")]
     NonFinite { what: &'static str, index: usize },
@@ -21,13 +21,13 @@ pub enum DmpError {
     },
     #[error("orientation sample {index}: {source}")]
     Quaternion { index: usize, source: QuatError },
-    #[error("setting `{name}` = {value} is invalid: {why}")]
+    #[error("setting `{name}` = {value:?} is invalid: {why}")]
     BadSetting {
         name: &'static str,
         value: f64,
         why: &'static str,
     },
-    #[error("step input `{name}` = {value} is invalid (must be finite{})", if *name == "dt" { " and >= 0" } else { "" })]
+    #[error("step input `{name}` = {value:?} is invalid (must be finite{})", if *name == "dt" { " and >= 0" } else { "" })]
     BadStep { name: &'static str, value: f64 },
     /// A step too long for the explicit integration: `alpha_z |nu| dt / tau` must be <= 1.
     #[error(

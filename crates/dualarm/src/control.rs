@@ -212,7 +212,7 @@ fn check_gains(model: &Model, g: &ControlGains) -> Result<(), DualArmError> {
         Damping::Ratio(z) if !z.is_finite() || z < 0.0 => {
             return Err(DualArmError::InvalidArgument {
                 what: "damping ratio",
-                reason: format!("must be finite and >= 0, got {z}"),
+                reason: format!("must be finite and >= 0, got {z:?}"),
             })
         }
         Damping::Ratio(_) if (0..12).any(|i| g.k[(i, i)] < 0.0) => {
@@ -435,7 +435,7 @@ pub fn damped_pseudo_inverse(
     if !lambda.is_finite() || lambda < 0.0 {
         return Err(DualArmError::InvalidArgument {
             what: "lambda",
-            reason: format!("must be finite and >= 0, got {lambda}"),
+            reason: format!("must be finite and >= 0, got {lambda:?}"),
         });
     }
     let hc = h
@@ -505,13 +505,13 @@ pub fn adapt_stiffness(
     if !kappa.is_finite() || kappa <= 0.0 {
         return Err(DualArmError::InvalidArgument {
             what: "kappa",
-            reason: format!("must be finite and > 0, got {kappa}"),
+            reason: format!("must be finite and > 0, got {kappa:?}"),
         });
     }
     if !floor.is_finite() || floor <= 0.0 || floor > kappa {
         return Err(DualArmError::InvalidArgument {
             what: "floor",
-            reason: format!("must be in (0, kappa], got {floor}"),
+            reason: format!("must be in (0, kappa], got {floor:?}"),
         });
     }
     if out.len() != sigma.len() {

@@ -36,7 +36,7 @@ pub enum DualArmError {
     #[error("link '{link}' is moved by joint '{joint}' but has no <inertial> (mass and inertia are zero)")]
     MissingInertial { link: String, joint: String },
     /// Mass not positive (moving link) or negative (any link).
-    #[error("link '{link}' has non-positive mass {mass}")]
+    #[error("link '{link}' has non-positive mass {mass:?}")]
     NonPositiveMass { link: String, mass: f64 },
     /// The rotational inertia is not symmetric positive definite.
     #[error("link '{link}': inertia is not positive definite (principal moments {moments:?})")]

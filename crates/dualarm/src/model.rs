@@ -268,7 +268,7 @@ impl Model {
         if !(armature.is_finite() && armature >= 0.0) {
             return Err(DualArmError::InvalidArgument {
                 what: "armature",
-                reason: format!("must be finite and >= 0, got {armature}"),
+                reason: format!("must be finite and >= 0, got {armature:?}"),
             });
         }
         self.joints.iter_mut().for_each(|j| j.armature = armature);

@@ -50,7 +50,7 @@ pub enum LearnError {
     },
     /// Time stamps must increase strictly.
     #[error(
-        "demonstration `{demo}`: time goes backwards at sample {index}: t = {next} after {prev}"
+        "demonstration `{demo}`: time goes backwards at sample {index}: t = {next:?} after {prev:?}"
     )]
     TimeNotIncreasing {
         demo: String,
@@ -62,7 +62,7 @@ pub enum LearnError {
     #[error("{got} demonstrations given, at least {min} are needed")]
     TooFewDemos { got: usize, min: usize },
     /// A setting out of range.
-    #[error("setting `{name}` = {value} is invalid: {why}")]
+    #[error("setting `{name}` = {value:?} is invalid: {why}")]
     BadSetting {
         name: &'static str,
         value: f64,
@@ -77,6 +77,21 @@ pub enum LearnError {
     /// A malformed skill file.
     #[error("malformed skill file: {0}")]
     Skill(String),
+    /// A malformed ground-truth file (`truth.json` of a generated demo set).
+    #[error("truth file {path}: {message}")]
+    Truth { path: String, message: String },
+    /// An error in one demonstration (its name, then what was wrong in it).
+    #[error("demonstration `{demo}`: {error}")]
+    InDemo {
+        demo: String,
+        error: Box<LearnError>,
+    },
+    /// An error in a named file (the file's path, then what was wrong in it).
+    #[error("{path}: {error}")]
+    InFile {
+        path: String,
+        error: Box<LearnError>,
+    },
     /// The initial-configuration search found no configuration reaching the task start.
     #[error("initial configuration: {0}")]
     Configuration(String),

@@ -56,9 +56,14 @@ pub struct Demo {
 }
 
 impl Demo {
-    /// Checks sample count, finiteness and time order, and the human model.
+    /// Checks sample count, finiteness and time order, the human model's ranges
+    /// ([`crate::human::SEGMENT_LENGTH_RANGE_M`] and the others there) and that the tracked
+    /// hand points lie within [`crate::human::TRACKED_COORDINATE_MAX_M`].
     pub fn validate(&self) -> Result<(), LearnError> {
-        self.model.validate()?;
+        self.model.validate().map_err(|e| LearnError::InDemo {
+            demo: self.name.clone(),
+            error: Box::new(e),
+        })?;
         if self.times.len() != self.angles.len() {
             return Err(LearnError::Parse {
                 source_name: self.name.clone(),
@@ -101,6 +106,20 @@ impl Demo {
             for (k, row) in h.iter().enumerate() {
                 if let Some(j) = row.iter().position(|v| !v.is_finite()) {
                     return Err(self.non_finite(k, HAND_COLUMNS[j].into()));
+                }
+                if let Some(j) = row
+                    .iter()
+                    .position(|v| v.abs() > crate::human::TRACKED_COORDINATE_MAX_M)
+                {
+                    return Err(LearnError::InDemo {
+                        demo: self.name.clone(),
+                        error: Box::new(LearnError::BadHumanModel(format!(
+                            "sample {k}: {} = {:.4e} m is beyond {} m",
+                            HAND_COLUMNS[j],
+                            row[j],
+                            crate::human::TRACKED_COORDINATE_MAX_M
+                        ))),
+                    });
                 }
             }
         }
@@ -412,7 +431,7 @@ pub fn parse_demo(text: &str, source_name: &str) -> Result<Demo, LearnError> {
                     let arm = &mut model.arms[usize::from(key == "hand_points_right")];
                     arm.tip = [v[0], v[1], v[2]];
                     arm.thumb = [v[3], v[4], v[5]];
-                    if let Err(e) = arm.validate(key) {
+                    if let Err(e) = arm.validate_hand_points(key) {
                         return Err(cur.err(off + 1, e.to_string()));
                     }
                 }
@@ -515,7 +534,14 @@ pub fn read_demo(path: &Path) -> Result<Demo, LearnError> {
         path: name.clone(),
         message: e.to_string(),
     })?;
-    parse_demo(&text, &name)
+    // every other error names the file already (`Parse` and the demo errors carry `name`)
+    parse_demo(&text, &name).map_err(|e| match e {
+        LearnError::FormatVersion { .. } => LearnError::InFile {
+            path: name,
+            error: Box::new(e),
+        },
+        e => e,
+    })
 }
 
 /// Reads every `*.demo` file of a directory, in file-name order.

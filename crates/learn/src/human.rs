@@ -40,6 +40,15 @@ use serde::{Deserialize, Serialize};
 /// Angles per sample: left arm `theta_1..4` then right arm `theta_1..4` (rad).
 pub const ANGLES_PER_SAMPLE: usize = 8;
 
+/// Human range of a segment length (upper arm, forearm to the grasp point) [m]: a small child
+/// to a very tall adult. Demonstrations outside it are refused with the demo's name.
+pub const SEGMENT_LENGTH_RANGE_M: (f64, f64) = (0.1, 0.7);
+/// Largest distance of a hand point (tip, thumb) from the grasp point [m].
+pub const HAND_POINT_OFFSET_MAX_M: f64 = 0.3;
+/// Largest coordinate of a shoulder, the tracker or a tracked point in the tracker or base
+/// frame [m] (a tracker sees a room, not a stadium).
+pub const TRACKED_COORDINATE_MAX_M: f64 = 20.0;
+
 /// One human arm.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct HumanArm {
@@ -142,22 +151,48 @@ impl Default for HumanModel {
 }
 
 impl HumanArm {
-    /// Checks lengths and finiteness.
+    /// Checks finiteness and human ranges ([`SEGMENT_LENGTH_RANGE_M`],
+    /// [`HAND_POINT_OFFSET_MAX_M`], [`TRACKED_COORDINATE_MAX_M`]).
     pub fn validate(&self, side: &str) -> Result<(), LearnError> {
         let bad = |m: String| Err(LearnError::BadHumanModel(format!("{side} arm: {m}")));
-        if !(self.upper_arm.is_finite() && self.upper_arm > 0.0) {
-            return bad(format!("upper_arm = {} must be > 0", self.upper_arm));
-        }
-        if !(self.forearm.is_finite() && self.forearm > 0.0) {
-            return bad(format!("forearm = {} must be > 0", self.forearm));
+        let (lo, hi) = SEGMENT_LENGTH_RANGE_M;
+        for (name, v) in [("upper_arm", self.upper_arm), ("forearm", self.forearm)] {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                return bad(format!(
+                    "{name} = {v:.4e} m is outside the human range [{lo}, {hi}] m"
+                ));
+            }
         }
         if self.shoulder.iter().any(|v| !v.is_finite()) {
             return bad("shoulder position is not finite".into());
         }
+        if let Some(v) = self
+            .shoulder
+            .iter()
+            .find(|v| v.abs() > TRACKED_COORDINATE_MAX_M)
+        {
+            return bad(format!(
+                "shoulder coordinate {v:.4e} m is beyond {TRACKED_COORDINATE_MAX_M} m"
+            ));
+        }
+        self.validate_hand_points(&format!("{side} arm"))
+    }
+
+    /// Checks the hand-point offsets: finite, within [`HAND_POINT_OFFSET_MAX_M`] of the grasp
+    /// point, distinct and not collinear with it.
+    pub fn validate_hand_points(&self, side: &str) -> Result<(), LearnError> {
+        let bad = |m: String| Err(LearnError::BadHumanModel(format!("{side}: {m}")));
         if self.tip.iter().chain(&self.thumb).any(|v| !v.is_finite()) {
             return bad("hand-point offsets are not finite".into());
         }
         let (t, b) = (Vector3::from(self.tip), Vector3::from(self.thumb));
+        if t.norm().max(b.norm()) > HAND_POINT_OFFSET_MAX_M {
+            return bad(format!(
+                "hand-point offsets ({:.4e} m, {:.4e} m) exceed {HAND_POINT_OFFSET_MAX_M} m from the grasp point",
+                t.norm(),
+                b.norm()
+            ));
+        }
         if (t - b).norm() < 1e-3 || t.cross(&b).norm() < 1e-6 {
             return bad(
                 "hand-point offsets must be distinct and not collinear with the grasp point".into(),
@@ -293,10 +328,15 @@ impl HumanModel {
     pub fn validate(&self) -> Result<(), LearnError> {
         self.arms[0].validate("left")?;
         self.arms[1].validate("right")?;
-        if self.tracker_position.iter().any(|v| !v.is_finite()) {
-            return Err(LearnError::BadHumanModel(
-                "tracker position is not finite".into(),
-            ));
+        if self
+            .tracker_position
+            .iter()
+            .any(|v| !(v.is_finite() && v.abs() <= TRACKED_COORDINATE_MAX_M))
+        {
+            return Err(LearnError::BadHumanModel(format!(
+                "tracker position {:?} is not finite or beyond {TRACKED_COORDINATE_MAX_M} m",
+                self.tracker_position
+            )));
         }
         Ok(())
     }

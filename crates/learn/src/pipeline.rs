@@ -151,8 +151,8 @@ impl LearnSettings {
     /// Checks every field.
     pub fn validate(&self) -> Result<(), LearnError> {
         let bad = |name, value: f64, why| Err(LearnError::BadSetting { name, value, why });
-        if !(self.rate.is_finite() && self.rate > 0.0 && self.rate <= MAX_RATE) {
-            return bad("rate", self.rate, "must be in (0, 1000] Hz");
+        if !(self.rate.is_finite() && (MIN_RATE..=MAX_RATE).contains(&self.rate)) {
+            return bad("rate", self.rate, "must be in [1, 1000] Hz");
         }
         if !(2..=pbd_dmp::MAX_BASIS).contains(&self.n_basis) {
             return bad("n_basis", self.n_basis as f64, "must be in 2..=500");
@@ -195,6 +195,9 @@ impl LearnSettings {
     }
 }
 
+/// Lowest resampling rate [Hz] (`LearnSettings::rate`): a sample per second at least, so a
+/// demonstration of a few seconds keeps its shape.
+pub const MIN_RATE: f64 = 1.0;
 /// Highest resampling rate [Hz] (`LearnSettings::rate`).
 pub const MAX_RATE: f64 = 1000.0;
 /// Widest smoothing kernel [s] (`LearnSettings::smoothing`).

@@ -67,7 +67,7 @@ impl NominalPath {
         if !(rate.is_finite() && rate > 0.0) {
             return Err(LearnError::InvalidSetting {
                 name: "rate",
-                reason: format!("must be finite and > 0, got {rate}"),
+                reason: format!("must be finite and > 0, got {rate:?}"),
             });
         }
         let n = (dmp.tau() * rate).round() as usize + 1;

@@ -336,6 +336,9 @@ impl Skill {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
-        Self::from_json(&text)
+        Self::from_json(&text).map_err(|e| LearnError::InFile {
+            path: path.display().to_string(),
+            error: Box::new(e),
+        })
     }
 }

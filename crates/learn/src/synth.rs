@@ -736,7 +736,11 @@ impl DemoSet {
             crate::format::save_demo(d, &dir.join(format!("{}.demo", d.name)))?;
         }
         let t = serde_json::to_string_pretty(&self.truth_file(settings)).expect("serialises");
-        std::fs::write(dir.join("truth.json"), t).map_err(io)
+        let truth = dir.join("truth.json");
+        std::fs::write(&truth, t).map_err(|e| crate::LearnError::Io {
+            path: truth.display().to_string(),
+            message: e.to_string(),
+        })
     }
 }
 
@@ -746,7 +750,9 @@ impl TruthFile {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
-        serde_json::from_str(&text)
-            .map_err(|e| crate::LearnError::Skill(format!("truth file: {e}")))
+        serde_json::from_str(&text).map_err(|e| crate::LearnError::Truth {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })
     }
 }

@@ -248,3 +248,106 @@ fn durations_sizes_and_rates_have_bounds() {
     );
     assert!(pbd_learn::pipeline::rollout(&dmp, 1e-3, dmp.tau()).is_ok());
 }
+
+#[test]
+fn demos_outside_human_ranges_are_refused_with_their_name() {
+    let d = small_demo();
+    let text = write_demo(&d);
+    // the issue's reproducer: a forearm of 380 km
+    let bad = text.replacen("# forearm: 0.380000000", "# forearm: 380000.000000000", 1);
+    assert_ne!(bad, text, "test fixture: the forearm line");
+    let e = parse_demo(&bad, "huge.demo").unwrap_err();
+    assert!(
+        matches!(&e, LearnError::InDemo { demo, .. } if demo == "huge.demo"),
+        "{e}"
+    );
+    let msg = e.to_string();
+    assert!(
+        msg.contains("forearm") && msg.contains("human range"),
+        "{msg}"
+    );
+    assert!(msg.contains("3.8000e5"), "no 300-digit numbers: {msg}");
+    // a shoulder 1 km away, a tracker 1 km away, a hand point 1 km from the grasp point
+    for (what, mutate) in [
+        (
+            "shoulder",
+            Box::new(|d: &mut pbd_learn::Demo| d.model.arms[1].shoulder[0] = 1e3)
+                as Box<dyn Fn(&mut pbd_learn::Demo)>,
+        ),
+        (
+            "tracker",
+            Box::new(|d: &mut pbd_learn::Demo| d.model.tracker_position[2] = -1e3),
+        ),
+        (
+            "hand-point",
+            Box::new(|d: &mut pbd_learn::Demo| d.model.arms[0].tip[1] = 1e3),
+        ),
+        (
+            "left_tip_x",
+            Box::new(|d: &mut pbd_learn::Demo| d.hands.as_mut().unwrap()[3][0] = 1e3),
+        ),
+    ] {
+        let mut d = small_demo();
+        mutate(&mut d);
+        let e = d.validate().unwrap_err();
+        assert!(
+            matches!(&e, LearnError::InDemo { demo, .. } if *demo == d.name),
+            "{what}: {e}"
+        );
+        assert!(e.to_string().contains(what), "{what}: {e}");
+    }
+    // the ranges hold for every generated subject
+    for seed in 0..5 {
+        for d in generate(seed, &SynthSettings::default()).demos {
+            d.validate().unwrap();
+        }
+    }
+}
+
+#[test]
+fn messages_name_the_file_and_print_numbers_short() {
+    let dir = std::env::temp_dir().join(format!("pbd-msg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // a format version this library does not read: the error names the file
+    let f = dir.join("v9.demo");
+    std::fs::write(&f, header().replace("pbd-demo 1", "pbd-demo 9")).unwrap();
+    let e = pbd_learn::read_demo(&f).unwrap_err().to_string();
+    assert!(
+        e.contains("v9.demo") && e.contains("format version 9"),
+        "{e}"
+    );
+    // a bad truth file is a truth-file error naming the file, not a "malformed skill file"
+    let t = dir.join("truth.json");
+    std::fs::write(&t, "{").unwrap();
+    let e = pbd_learn::synth::TruthFile::load(&t)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("truth file") && e.contains("truth.json"),
+        "{e}"
+    );
+    assert!(!e.contains("skill"), "{e}");
+    // a skill file with another version: the error names the file
+    let s = dir.join("old.json");
+    std::fs::write(&s, r#"{"format": "pbd-skill", "format_version": 7}"#).unwrap();
+    let e = pbd_learn::Skill::load(&s).unwrap_err().to_string();
+    assert!(e.contains("old.json") && e.contains("version 7"), "{e}");
+    // a rate too low to sample a demonstration is a setting error, not a time-order one
+    let e = observe_demo(&small_demo(), &LearnSettings::default().with_rate(0.001))
+        .map(|_| ())
+        .unwrap_err();
+    assert!(
+        matches!(e, LearnError::BadSetting { name: "rate", .. }),
+        "{e}"
+    );
+    // huge values print in scientific notation
+    let e = observe_demo(
+        &small_demo(),
+        &LearnSettings::default().with_smoothing(1e300),
+    )
+    .map(|_| ())
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("1e300") && e.len() < 200, "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -28,7 +28,7 @@ pub enum QuatError {
     NotFinite([f64; 4]),
     #[error("quaternion has zero norm")]
     ZeroNorm,
-    #[error("quaternion is not unit: norm {norm} deviates from 1 by more than {NORM_TOLERANCE}")]
+    #[error("quaternion is not unit: norm {norm:?} deviates from 1 by more than {NORM_TOLERANCE}")]
     NotUnit { norm: f64 },
     #[error("rotation axis must be finite and non-zero, got {0:?}")]
     BadAxis([f64; 3]),

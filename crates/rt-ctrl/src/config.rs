@@ -538,7 +538,7 @@ fn in_ranges(table: &str, checks: &[(&str, f64, f64, f64)]) -> Result<(), Config
         if !(v.is_finite() && v >= lo && v <= hi) {
             return Err(ConfigError::Invalid {
                 what: format!("{table}.{w}"),
-                reason: format!("must be in [{lo}, {hi}], got {v}"),
+                reason: format!("must be in [{lo}, {hi}], got {v:?}"),
             });
         }
     }
@@ -761,7 +761,7 @@ fn finite(what: &str, v: f64, min: f64) -> Result<(), ConfigError> {
     if !v.is_finite() || v < min {
         return Err(ConfigError::Invalid {
             what: what.into(),
-            reason: format!("must be finite and >= {min}, got {v}"),
+            reason: format!("must be finite and >= {min}, got {v:?}"),
         });
     }
     Ok(())
