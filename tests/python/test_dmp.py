@@ -89,7 +89,7 @@ def test_save_and_load(tmp_path):
         (lambda t, p, q: (t[:1], p[:1], q[:1]), "at least 3"),
         (lambda t, p, q: (t[:0], p[:0], q[:0]), "at least 3"),
         (lambda t, p, q: (np.r_[t[:5], t[4], t[6:]], p, q), "strictly increasing"),
-        (lambda t, p, q: (t, np.where(np.arange(len(p))[:, None] == 3, np.nan, p), q), "position\\[3\\]"),
+        (lambda t, p, q: (t, np.where(np.arange(len(p))[:, None] == 3, np.nan, p), q), "positions?\\[3\\]"),
         (lambda t, p, q: (t, p[:-1], q[:-1]), "expected"),
         (lambda t, p, q: (t, p, q * 1.01), "not unit"),
         (lambda t, p, q: (t, p, q * 0.0), "zero norm"),

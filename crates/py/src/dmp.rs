@@ -2,7 +2,7 @@
 //! and one integration state; `step(dt, nu)` advances it (`nu < 0` runs backwards).
 
 use crate::convert::{array1, matrix, quats, rows, value_error, vec1};
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayLikeDyn};
 use pbd_dmp::{
     cartesian_pose, BimanualDmp, CartesianDmp, Direction, Dmp, DmpSettings, DmpState, PhaseSignal,
     TransformationSystem, VectorDmp,
@@ -36,7 +36,11 @@ impl<S: TransformationSystem> Player<S> {
             .step(&mut self.state, dt, nu)
             .map_err(value_error)
     }
-    fn rollout(&self, nu: &PyReadonlyArray1<'_, f64>, dt: f64) -> PyResult<Vec<(f64, S::State)>> {
+    fn rollout(
+        &self,
+        nu: &PyArrayLike1<'_, f64, AllowTypeChange>,
+        dt: f64,
+    ) -> PyResult<Vec<(f64, S::State)>> {
         let nus = vec1("nu", nu, None)?;
         self.model.rollout(dt, &nus).map_err(value_error)
     }
@@ -71,9 +75,9 @@ fn write(path: &str, text: &str) -> PyResult<()> {
 /// Cartesian samples from positions `(K, 3)` and quaternions `(K, 4)`.
 fn cartesian_rows(
     p_name: &str,
-    positions: &PyReadonlyArray2<'_, f64>,
+    positions: &PyArrayLike2<'_, f64, AllowTypeChange>,
     q_name: &str,
-    orientations: &PyReadonlyArray2<'_, f64>,
+    orientations: &PyArrayLike2<'_, f64, AllowTypeChange>,
 ) -> PyResult<Vec<(Vec<f64>, pbd_quat::Quat)>> {
     let p = rows(p_name, positions, Some(3))?;
     let q = quats(q_name, orientations)?;
@@ -110,9 +114,9 @@ impl PyCartesianDmp {
     #[staticmethod]
     #[pyo3(signature = (times, positions, orientations, *, n_basis=50, alpha_z=48.0, alpha_x=2.0, regularization=1e-10))]
     fn fit(
-        times: PyReadonlyArray1<'_, f64>,
-        positions: PyReadonlyArray2<'_, f64>,
-        orientations: PyReadonlyArray2<'_, f64>,
+        times: PyArrayLike1<'_, f64, AllowTypeChange>,
+        positions: PyArrayLike2<'_, f64, AllowTypeChange>,
+        orientations: PyArrayLike2<'_, f64, AllowTypeChange>,
         n_basis: usize,
         alpha_z: f64,
         alpha_x: f64,
@@ -132,7 +136,7 @@ impl PyCartesianDmp {
         &self,
         py: Python<'py>,
         dt: f64,
-        nu: PyReadonlyArray1<'py, f64>,
+        nu: PyArrayLike1<'py, f64, AllowTypeChange>,
     ) -> PyResult<(A1<'py>, A2<'py>, A2<'py>)> {
         let out = self.0.rollout(&nu, dt)?;
         let states: Vec<_> = out.iter().map(|(_, s)| s).collect();
@@ -172,11 +176,11 @@ impl PyBimanualDmp {
     #[pyo3(signature = (times, absolute_positions, absolute_orientations, relative_positions, relative_orientations, *, n_basis=50, alpha_z=48.0, alpha_x=2.0, regularization=1e-10))]
     #[allow(clippy::too_many_arguments)]
     fn fit(
-        times: PyReadonlyArray1<'_, f64>,
-        absolute_positions: PyReadonlyArray2<'_, f64>,
-        absolute_orientations: PyReadonlyArray2<'_, f64>,
-        relative_positions: PyReadonlyArray2<'_, f64>,
-        relative_orientations: PyReadonlyArray2<'_, f64>,
+        times: PyArrayLike1<'_, f64, AllowTypeChange>,
+        absolute_positions: PyArrayLike2<'_, f64, AllowTypeChange>,
+        absolute_orientations: PyArrayLike2<'_, f64, AllowTypeChange>,
+        relative_positions: PyArrayLike2<'_, f64, AllowTypeChange>,
+        relative_orientations: PyArrayLike2<'_, f64, AllowTypeChange>,
         n_basis: usize,
         alpha_z: f64,
         alpha_x: f64,
@@ -229,7 +233,7 @@ impl PyBimanualDmp {
         &self,
         py: Python<'py>,
         dt: f64,
-        nu: PyReadonlyArray1<'py, f64>,
+        nu: PyArrayLike1<'py, f64, AllowTypeChange>,
     ) -> PyResult<(A1<'py>, A2<'py>, A2<'py>, A2<'py>, A2<'py>)> {
         let out = self.0.rollout(&nu, dt)?;
         let abs: Vec<_> = out.iter().map(|(_, s)| &s.0).collect();
@@ -250,8 +254,8 @@ impl PyVectorDmp {
     #[staticmethod]
     #[pyo3(signature = (times, values, *, n_basis=50, alpha_z=48.0, alpha_x=2.0, regularization=1e-10))]
     fn fit(
-        times: PyReadonlyArray1<'_, f64>,
-        values: PyReadonlyArray2<'_, f64>,
+        times: PyArrayLike1<'_, f64, AllowTypeChange>,
+        values: PyArrayLike2<'_, f64, AllowTypeChange>,
         n_basis: usize,
         alpha_z: f64,
         alpha_x: f64,
@@ -273,7 +277,7 @@ impl PyVectorDmp {
         &self,
         py: Python<'py>,
         dt: f64,
-        nu: PyReadonlyArray1<'py, f64>,
+        nu: PyArrayLike1<'py, f64, AllowTypeChange>,
     ) -> PyResult<(A1<'py>, A2<'py>)> {
         let out = self.0.rollout(&nu, dt)?;
         let dim = self.0.model.forward().dim();
@@ -349,8 +353,9 @@ player_methods!(PyVectorDmp);
 #[pyclass(module = "pbd.dmp", name = "PhaseSignal")]
 pub struct PyPhaseSignal(PhaseSignal);
 
-fn signal_values(values: &PyReadonlyArrayDyn<'_, f64>) -> PyResult<(Vec<f64>, usize)> {
+fn signal_values(values: &PyArrayLikeDyn<'_, f64, AllowTypeChange>) -> PyResult<(Vec<f64>, usize)> {
     let v = values.as_array();
+    crate::convert::finite("values", v.iter())?;
     match v.ndim() {
         1 => Ok((v.iter().copied().collect(), 1)),
         2 => Ok((v.iter().copied().collect(), v.shape()[1])),
@@ -363,8 +368,8 @@ impl PyPhaseSignal {
     #[staticmethod]
     #[pyo3(signature = (phases, values, *, n_basis=30, alpha_x=2.0, regularization=1e-10))]
     fn fit(
-        phases: PyReadonlyArray1<'_, f64>,
-        values: PyReadonlyArrayDyn<'_, f64>,
+        phases: PyArrayLike1<'_, f64, AllowTypeChange>,
+        values: PyArrayLikeDyn<'_, f64, AllowTypeChange>,
         n_basis: usize,
         alpha_x: f64,
         regularization: f64,
@@ -379,7 +384,11 @@ impl PyPhaseSignal {
     /// A signal equal to `value` (1-D) at every phase.
     #[staticmethod]
     #[pyo3(signature = (value, *, n_basis=30, alpha_x=2.0))]
-    fn constant(value: PyReadonlyArray1<'_, f64>, n_basis: usize, alpha_x: f64) -> PyResult<Self> {
+    fn constant(
+        value: PyArrayLike1<'_, f64, AllowTypeChange>,
+        n_basis: usize,
+        alpha_x: f64,
+    ) -> PyResult<Self> {
         let v = vec1("value", &value, None)?;
         let s = settings(n_basis, 48.0, alpha_x, 0.0);
         Ok(Self(PhaseSignal::constant(&s, &v).map_err(value_error)?))
@@ -392,7 +401,7 @@ impl PyPhaseSignal {
     fn eval_many<'py>(
         &self,
         py: Python<'py>,
-        phases: PyReadonlyArray1<'py, f64>,
+        phases: PyArrayLike1<'py, f64, AllowTypeChange>,
     ) -> PyResult<A2<'py>> {
         let xs = vec1("phases", &phases, None)?;
         let vals = xs

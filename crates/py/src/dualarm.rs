@@ -4,9 +4,9 @@
 //! arrays are numpy float64; poses are `(p (3,), q (4,) w x y z)`; wrong lengths and bad
 //! input raise `ValueError` with the Rust error's message.
 
-use crate::convert::{array1, matrix, quat, quat_array, value_error, vector3};
+use crate::convert::{array1, finite, matrix, quat, quat_array, value_error, vector3};
 use nalgebra::Vector6;
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods};
 use pbd_dualarm as da;
 use pbd_dualarm::{Matrix12, Vector12};
 use pyo3::exceptions::PyValueError;
@@ -14,16 +14,18 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::borrow::Cow;
 
-type Arr<'py> = PyReadonlyArray1<'py, f64>;
+type Arr<'py> = PyArrayLike1<'py, f64, AllowTypeChange>;
 type A1<'py> = Bound<'py, PyArray1<f64>>;
 type A2<'py> = Bound<'py, PyArray2<f64>>;
 type PoseOut<'py> = (A1<'py>, A1<'py>);
 
-fn slice<'a>(a: &'a Arr<'_>) -> Cow<'a, [f64]> {
-    match a.as_slice() {
+fn slice<'a>(what: &str, a: &'a Arr<'_>) -> PyResult<Cow<'a, [f64]>> {
+    let s = match a.as_slice() {
         Ok(s) => Cow::Borrowed(s),
         Err(_) => Cow::Owned(a.as_array().iter().copied().collect()),
-    }
+    };
+    finite(what, s.iter())?;
+    Ok(s)
 }
 
 /// Joint-space inputs of the hot paths (FK, Jacobian, CRBA, RNEA): a float64 1-D numpy array
@@ -37,6 +39,7 @@ fn fast<'a>(what: &str, a: &'a In<'_>) -> PyResult<Cow<'a, [f64]>> {
         // SAFETY: the GIL is held and no Python code runs while the slice is alive, so nothing
         // can mutate or free the array's buffer meanwhile.
         if let Ok(s) = unsafe { arr.as_slice() } {
+            finite(what, s.iter())?;
             return Ok(Cow::Borrowed(s));
         }
     }
@@ -51,11 +54,12 @@ fn fast<'a>(what: &str, a: &'a In<'_>) -> PyResult<Cow<'a, [f64]>> {
             view.shape()
         )));
     }
+    finite(what, view.iter())?;
     Ok(Cow::Owned(view.iter().copied().collect()))
 }
 
 fn v12(what: &str, a: &Arr<'_>) -> PyResult<Vector12> {
-    let s = slice(a);
+    let s = slice(what, a)?;
     if s.len() != 12 {
         return Err(PyValueError::new_err(format!(
             "{what} must have length 12, got {}",
@@ -65,8 +69,9 @@ fn v12(what: &str, a: &Arr<'_>) -> PyResult<Vector12> {
     Ok(Vector12::from_column_slice(&s))
 }
 
-fn m12(what: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Matrix12> {
+fn m12(what: &str, a: &PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<Matrix12> {
     let v = a.as_array();
+    finite(what, v.iter())?;
     if v.dim() != (12, 12) {
         return Err(PyValueError::new_err(format!(
             "{what} must have shape (12, 12), got {:?}",
@@ -427,9 +432,9 @@ impl PyModel {
         reference: (Arr<'_>, Arr<'_>, Arr<'_>, Arr<'_>),
         reference_velocity: Arr<'_>,
         reference_acceleration: Arr<'_>,
-        k: PyReadonlyArray2<'_, f64>,
-        d: PyReadonlyArray2<'_, f64>,
-        k_f: PyReadonlyArray2<'_, f64>,
+        k: PyArrayLike2<'_, f64, AllowTypeChange>,
+        d: PyArrayLike2<'_, f64, AllowTypeChange>,
+        k_f: PyArrayLike2<'_, f64, AllowTypeChange>,
         w_a: Arr<'_>,
         lam: f64,
         k_n: Arr<'_>,
@@ -449,14 +454,14 @@ impl PyModel {
             velocity: v12("reference_velocity", &reference_velocity)?,
             acceleration: v12("reference_acceleration", &reference_acceleration)?,
         };
-        let wa = slice(&w_a);
+        let wa = slice("w_a", &w_a)?;
         if wa.len() != 6 {
             return Err(PyValueError::new_err(format!(
                 "w_a must have length 6, got {}",
                 wa.len()
             )));
         }
-        let kn = slice(&k_n);
+        let kn = slice("k_n", &k_n)?;
         let gains = da::ControlGains {
             k: m12("k", &k)?,
             damping: match damping_ratio {
@@ -470,7 +475,7 @@ impl PyModel {
         };
         let fd = v12("f_desired", &f_desired)?;
         let fm = v12("f_measured", &f_measured)?;
-        let (qs, qds, qd0s) = (slice(&q), slice(&qd), slice(&qd0));
+        let (qs, qds, qd0s) = (slice("q", &q)?, slice("qd", &qd)?, slice("qd0", &qd0)?);
         let input = da::ControlInput {
             q: &qs,
             qd: &qds,
@@ -590,7 +595,7 @@ fn adapt_stiffness<'py>(
     sigma: Arr<'py>,
     floor: f64,
 ) -> PyResult<A1<'py>> {
-    let s = slice(&sigma);
+    let s = slice("sigma", &sigma)?;
     let mut out = vec![0.0; s.len()];
     da::adapt_stiffness(kappa, &s, floor, &mut out).map_err(value_error)?;
     Ok(vec_out(py, &out))
@@ -627,11 +632,11 @@ fn adapted_stiffness_matrix<'py>(
 #[pyfunction]
 fn damped_pseudo_inverse<'py>(
     py: Python<'py>,
-    h: PyReadonlyArray2<'py, f64>,
-    j: PyReadonlyArray2<'py, f64>,
+    h: PyArrayLike2<'py, f64, AllowTypeChange>,
+    j: PyArrayLike2<'py, f64, AllowTypeChange>,
     lam: f64,
 ) -> PyResult<A2<'py>> {
-    let (hm, jm) = (dmat(&h), dmat(&j));
+    let (hm, jm) = (dmat("h", &h)?, dmat("j", &j)?);
     let p = da::damped_pseudo_inverse(&hm, &jm, lam).map_err(value_error)?;
     Ok(matrix(py, p.nrows(), p.ncols(), |r, c| p[(r, c)]))
 }
@@ -640,19 +645,23 @@ fn damped_pseudo_inverse<'py>(
 #[pyfunction]
 fn null_space_projector<'py>(
     py: Python<'py>,
-    h: PyReadonlyArray2<'py, f64>,
-    j: PyReadonlyArray2<'py, f64>,
+    h: PyArrayLike2<'py, f64, AllowTypeChange>,
+    j: PyArrayLike2<'py, f64, AllowTypeChange>,
     lam: f64,
 ) -> PyResult<A2<'py>> {
-    let (hm, jm) = (dmat(&h), dmat(&j));
+    let (hm, jm) = (dmat("h", &h)?, dmat("j", &j)?);
     let p = da::null_space_projector(&hm, &jm, lam).map_err(value_error)?;
     Ok(matrix(py, p.nrows(), p.ncols(), |r, c| p[(r, c)]))
 }
 
-fn dmat(a: &PyReadonlyArray2<'_, f64>) -> nalgebra::DMatrix<f64> {
+fn dmat(
+    what: &str,
+    a: &PyArrayLike2<'_, f64, AllowTypeChange>,
+) -> PyResult<nalgebra::DMatrix<f64>> {
     let v = a.as_array();
+    finite(what, v.iter())?;
     let (r, c) = v.dim();
-    nalgebra::DMatrix::from_fn(r, c, |i, j| v[(i, j)])
+    Ok(nalgebra::DMatrix::from_fn(r, c, |i, j| v[(i, j)]))
 }
 
 pub fn register(parent: &Bound<'_, PyModule>) -> PyResult<()> {

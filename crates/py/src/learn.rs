@@ -6,7 +6,7 @@
 //! Quaternions are `(w, x, y, z)`; bad input raises `ValueError` with the Rust error's message.
 
 use crate::convert::{matrix, value_error};
-use numpy::{PyArray1, PyArray2};
+use numpy::{AllowTypeChange, PyArray1, PyArray2};
 use pbd_dualarm::{CoopPose, Pose};
 use pbd_learn as pl;
 use pbd_learn::config::{default_urdf, load_model, ConfigSettings};
@@ -366,7 +366,7 @@ impl PyLearned {
     #[pyo3(signature = (dt=0.01))]
     fn rollout<'py>(&self, py: Python<'py>, dt: f64) -> PyResult<Bound<'py, PyDict>> {
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(value_error(format!("dt = {dt} must be > 0")));
+            return Err(value_error(format!("dt = {dt:?} must be > 0")));
         }
         let (t, c) = pl::pipeline::rollout(&self.0.skill.dmp, dt, self.0.skill.dmp.tau())
             .map_err(value_error)?;
@@ -484,7 +484,7 @@ fn run_embedded_demo<'py>(
     .map_err(value_error)?;
     let runtime = t0.elapsed().as_secs_f64();
     if let Some(p) = out.parent() {
-        std::fs::create_dir_all(p).map_err(value_error)?;
+        std::fs::create_dir_all(p).map_err(|e| value_error(format!("{}: {e}", p.display())))?;
     }
     l.skill.save(&out).map_err(value_error)?;
     let d = evaluate_skill(py, &l.skill.to_json(), dir.join("truth.json"))?;
@@ -524,7 +524,7 @@ pub fn register(parent: &Bound<'_, PyModule>) -> PyResult<()> {
     Ok(())
 }
 
-type R2<'py> = numpy::PyReadonlyArray2<'py, f64>;
+type R2<'py> = numpy::PyArrayLike2<'py, f64, AllowTypeChange>;
 
 /// A `(K, ...)` cooperative path from its four arrays (`p_a (K,3)`, `q_a (K,4)`, `p_r (K,3)`,
 /// `q_r (K,4)`).
@@ -539,9 +539,6 @@ fn coop_path(what: &str, p: (R2<'_>, R2<'_>, R2<'_>, R2<'_>)) -> PyResult<Vec<Co
         return Err(value_error(format!(
             "{what}: p_a, q_a, p_r, q_r must have the same length"
         )));
-    }
-    if pa.iter().chain(&pr).flatten().any(|x| !x.is_finite()) {
-        return Err(value_error(format!("{what}: non-finite position")));
     }
     Ok((0..k)
         .map(|i| CoopPose {
@@ -565,7 +562,7 @@ fn blend<'py>(
     zeta: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     if !(zeta.is_finite() && (0.0..=1.0).contains(&zeta)) {
-        return Err(value_error(format!("zeta must be in [0, 1], got {zeta}")));
+        return Err(value_error(format!("zeta must be in [0, 1], got {zeta:?}")));
     }
     let n = coop_path("nominal", nominal)?;
     let m = coop_path("measured", measured)?;
@@ -594,8 +591,8 @@ fn blend<'py>(
 #[allow(clippy::too_many_arguments)]
 fn w_a_schedule<'py>(
     py: Python<'py>,
-    times: numpy::PyReadonlyArray1<'_, f64>,
-    f_a: numpy::PyReadonlyArray1<'_, f64>,
+    times: numpy::PyArrayLike1<'_, f64, AllowTypeChange>,
+    f_a: numpy::PyArrayLike1<'_, f64, AllowTypeChange>,
     onset_force: f64,
     median_s: f64,
     lead_s: f64,
@@ -628,7 +625,7 @@ fn tangents<'py>(
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     if !(min_step.is_finite() && min_step > 0.0 && min_step <= 1.0) {
         return Err(value_error(format!(
-            "min_step must be in (0, 1], got {min_step}"
+            "min_step must be in (0, 1], got {min_step:?}"
         )));
     }
     let c = coop_path("path", path)?;
@@ -670,8 +667,8 @@ impl PyStiffnessEstimator {
     fn update<'py>(
         &mut self,
         py: Python<'py>,
-        p: numpy::PyReadonlyArray1<'_, f64>,
-        f: numpy::PyReadonlyArray1<'_, f64>,
+        p: numpy::PyArrayLike1<'_, f64, AllowTypeChange>,
+        f: numpy::PyArrayLike1<'_, f64, AllowTypeChange>,
     ) -> PyResult<A1<'py>> {
         let p = crate::convert::vector3("p", &p)?;
         let f = crate::convert::vector3("f", &f)?;

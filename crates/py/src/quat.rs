@@ -3,11 +3,11 @@
 
 use crate::convert::{array1, matrix, quat, quat_array, quats, value_error, vector3};
 use nalgebra::Matrix3;
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2};
 use pbd_quat::{self as q, Quat};
 use pyo3::prelude::*;
 
-type Arr<'py> = PyReadonlyArray1<'py, f64>;
+type Arr<'py> = PyArrayLike1<'py, f64, AllowTypeChange>;
 type Out<'py> = PyResult<Bound<'py, PyArray1<f64>>>;
 
 #[pyfunction]
@@ -49,7 +49,9 @@ fn rotation_error<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>) -> Out<'py> {
 #[pyfunction]
 fn angular_velocity<'py>(py: Python<'py>, q0: Arr<'py>, q1: Arr<'py>, dt: f64) -> Out<'py> {
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(value_error(format!("dt must be finite and > 0, got {dt}")));
+        return Err(value_error(format!(
+            "dt must be finite and > 0, got {dt:?}"
+        )));
     }
     let w = q::angular_velocity(&quat("q0", &q0)?, &quat("q1", &q1)?, dt);
     Ok(array1(py, w.iter().copied()))
@@ -91,8 +93,12 @@ fn to_rotation_matrix<'py>(py: Python<'py>, a: Arr<'py>) -> PyResult<Bound<'py, 
 }
 
 #[pyfunction]
-fn from_rotation_matrix<'py>(py: Python<'py>, m: PyReadonlyArray2<'py, f64>) -> Out<'py> {
+fn from_rotation_matrix<'py>(
+    py: Python<'py>,
+    m: PyArrayLike2<'py, f64, AllowTypeChange>,
+) -> Out<'py> {
     let v = m.as_array();
+    crate::convert::finite("R", v.iter())?;
     if v.dim() != (3, 3) {
         return Err(value_error(format!(
             "R must have shape (3, 3), got {:?}",
@@ -107,7 +113,7 @@ fn from_rotation_matrix<'py>(py: Python<'py>, m: PyReadonlyArray2<'py, f64>) -> 
 #[pyfunction]
 fn make_continuous<'py>(
     py: Python<'py>,
-    qs: PyReadonlyArray2<'py, f64>,
+    qs: PyArrayLike2<'py, f64, AllowTypeChange>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let mut v = quats("q", &qs)?;
     q::make_continuous(&mut v);
