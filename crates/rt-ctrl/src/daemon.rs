@@ -69,8 +69,11 @@ pub struct RunSummary {
     pub compute: Summary,
     /// Wake-up latency against the deadline (paced only).
     pub jitter: Summary,
-    /// Ticks that ended after the next deadline (paced only).
+    /// Deadlines missed (paced only): a tick that ends `k` periods late misses `k`.
     pub overruns: u64,
+    /// The longest run of consecutive missed deadlines (paced only); a robot interface such as
+    /// Franka's stops after 20 lost packets.
+    pub overrun_run_max: u64,
     /// Wall time of the loop [s].
     pub wall_s: f64,
     /// Simulated time covered [s].
@@ -103,13 +106,14 @@ impl RunSummary {
             .as_ref()
             .map_or((0, 0), |l| (l.messages, l.dropped));
         format!(
-            "{{\"pbd_ctrl\":{{\"ticks\":{},\"ended_by\":\"{}\",\"faults\":{},\"compute\":{},\"jitter\":{},\"overruns\":{},\"wall_s\":{:.4},\"sim_s\":{:.4},\"realtime_factor\":{:.3},\"tracking_rms_mm\":{:.4},\"tracking_max_mm\":{:.4},\"plant_exit\":{},\"log_messages\":{},\"log_dropped\":{},\"sched_fifo\":{},\"mlockall\":{},\"script_done\":{},\"velocity_braked\":{},\"teach\":{},\"play\":{}}}}}",
+            "{{\"pbd_ctrl\":{{\"ticks\":{},\"ended_by\":\"{}\",\"faults\":{},\"compute\":{},\"jitter\":{},\"overruns\":{},\"overrun_run_max\":{},\"wall_s\":{:.4},\"sim_s\":{:.4},\"realtime_factor\":{:.3},\"tracking_rms_mm\":{:.4},\"tracking_max_mm\":{:.4},\"plant_exit\":{},\"log_messages\":{},\"log_dropped\":{},\"sched_fifo\":{},\"mlockall\":{},\"script_done\":{},\"velocity_braked\":{},\"teach\":{},\"play\":{}}}}}",
             self.ticks,
             self.ended_by,
             self.faults,
             self.compute.to_json(),
             self.jitter.to_json(),
             self.overruns,
+            self.overrun_run_max,
             self.wall_s,
             self.sim_s,
             if self.wall_s > 0.0 { self.sim_s / self.wall_s } else { 0.0 },
@@ -431,6 +435,7 @@ pub fn run_loop(
     let mut jitter_win = Histogram::new();
     let mut overruns = 0u64;
     let mut overruns_win = 0u64;
+    let (mut overrun_run, mut overrun_run_max) = (0u64, 0u64);
     let mut st = PlantState::default();
     let mut cmd = PlantCommand::default();
     let mut reference = ReferenceSample::default();
@@ -633,7 +638,11 @@ pub fn run_loop(
                     deadline += period_ns;
                     overruns += 1;
                     overruns_win += 1;
+                    overrun_run += 1;
                 }
+                overrun_run_max = overrun_run_max.max(overrun_run);
+            } else {
+                overrun_run = 0;
             }
         }
     }
@@ -675,6 +684,7 @@ pub fn run_loop(
         compute: compute.summary(),
         jitter: jitter.summary(),
         overruns,
+        overrun_run_max,
         wall_s,
         sim_s: first_sim.map_or(0.0, |f| last_sim - f + period_ns as f64 * 1e-9),
         tracking_rms: if err_n > 0 {
