@@ -344,8 +344,9 @@ impl<S: TransformationSystem> Dmp<S> {
                 S::kind()
             )));
         }
+        // from the text again (not the value): serde's errors then carry line and column
         let file: DmpFile<S> =
-            serde_json::from_value(value).map_err(|e| DmpError::Parse(e.to_string()))?;
+            serde_json::from_str(text).map_err(|e| DmpError::Parse(e.to_string()))?;
         Self::try_from(file)
     }
 }

@@ -207,8 +207,9 @@ impl PhaseSignal {
         let value: serde_json::Value =
             serde_json::from_str(text).map_err(|e| DmpError::Parse(e.to_string()))?;
         check_format_version(&value)?;
+        // from the text again (not the value): serde's errors then carry line and column
         let file: PhaseSignalFile =
-            serde_json::from_value(value).map_err(|e| DmpError::Parse(e.to_string()))?;
+            serde_json::from_str(text).map_err(|e| DmpError::Parse(e.to_string()))?;
         Self::try_from(file)
     }
 }

@@ -80,6 +80,7 @@ pub mod coop;
 pub mod error;
 pub mod linalg;
 pub mod model;
+mod urdf_locate;
 
 pub use algorithms::{
     bias_forces, compute_frame_jacobian, crba, forward_kinematics, frame_jacobian, frame_jdot_qdot,

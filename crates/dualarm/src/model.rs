@@ -292,8 +292,12 @@ impl Model {
         let robot = match urdf_rs::read_from_string(text) {
             Ok(r) => r,
             Err(e) => {
-                return Err(scan_unknown_joint_type(text)
-                    .unwrap_or_else(|| DualArmError::Parse(e.to_string())))
+                return Err(scan_unknown_joint_type(text).unwrap_or_else(|| {
+                    DualArmError::Parse(match crate::urdf_locate::locate(text) {
+                        Some(place) => format!("{place} ({e})"),
+                        None => e.to_string(),
+                    })
+                }))
             }
         };
         Self::from_urdf(&robot, tcp1, tcp2)

@@ -313,3 +313,23 @@ fn adapted_stiffness_matrix_follows_eq_34() {
     assert_eq!(k.iter().filter(|v| **v != 0.0).count(), 12);
     assert!(adapted_stiffness_matrix(1000.0, &[0.0; 3], &[0.0; 3], 100.0, -1.0, 1.0).is_err());
 }
+
+#[test]
+fn parser_errors_name_line_column_element_and_attribute() {
+    // urdf-rs alone says "invalid float literal" or "Elements not properly nested", nowhere
+    let t = replace_once(&base(), r#"<mass value=""#, r#"<mass value="x"#);
+    let e = load(&t).unwrap_err().to_string();
+    assert!(
+        e.contains("line ") && e.contains("<mass> attribute `value`"),
+        "{e}"
+    );
+    let t = replace_once(&base(), r#"xyz=""#, r#"xyz="1 2 "#);
+    let e = load(&t).unwrap_err().to_string();
+    assert!(
+        e.contains("attribute `xyz`") && e.contains("expected 3 numbers"),
+        "{e}"
+    );
+    let t = replace_once(&base(), "</link>", "");
+    let e = load(&t).unwrap_err().to_string();
+    assert!(e.contains("opened at line"), "{e}");
+}

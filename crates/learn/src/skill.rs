@@ -233,8 +233,9 @@ impl Skill {
             }
             None => return Err(LearnError::Skill("missing `format_version`".into())),
         }
+        // from the text again (not the value): serde's errors then carry line and column
         let skill: Skill =
-            serde_json::from_value(v).map_err(|e| LearnError::Skill(e.to_string()))?;
+            serde_json::from_str(text).map_err(|e| LearnError::Skill(e.to_string()))?;
         skill.validate()?;
         Ok(skill)
     }
