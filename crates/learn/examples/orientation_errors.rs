@@ -2,7 +2,7 @@
 //! 2026 set and a few others), with the hand points' orientations used and ignored:
 //! `cargo run --release -p pbd-learn --example orientation_errors [SEED ...]`.
 
-use pbd_learn::config::{default_urdf, load_model, ConfigSettings};
+use pbd_learn::config::ConfigSettings;
 use pbd_learn::evaluate::{insertion_errors, PoseError};
 use pbd_learn::pipeline::LearnSettings;
 use pbd_learn::synth::{generate, SynthSettings};
@@ -34,7 +34,7 @@ fn main() {
     } else {
         seeds
     };
-    let model = load_model(&default_urdf()).expect("the default robot model loads");
+    let model = pbd_learn::embedded::default_model().expect("the default robot model loads");
     for hands in [false, true] {
         println!(
             "hand points {}",

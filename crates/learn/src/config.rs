@@ -601,8 +601,3 @@ pub const TCP_FRAMES: [&str; 2] = ["left_tcp", "right_tcp"];
 pub fn load_model(urdf: &std::path::Path) -> Result<Model, LearnError> {
     Ok(Model::from_urdf_file(urdf, TCP_FRAMES[0], TCP_FRAMES[1])?)
 }
-
-/// The URDF of the workspace (compile-time path; override with the CLI's `--urdf`).
-pub fn default_urdf() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/bimanual_lwr4.urdf")
-}

@@ -19,6 +19,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod config;
+pub mod embedded;
 pub mod error;
 pub mod evaluate;
 pub mod format;

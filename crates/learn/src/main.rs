@@ -1,13 +1,21 @@
-//! `pbd-learn`: the learning-from-observation command line.
+//! `pbd-learn`: the learning-from-observation command line (`pbd-learn --help`, and `--help`
+//! on each subcommand).
 //!
 //! ```text
-//! pbd-learn observe <demo dir or files...> -o skill.json [--urdf models/bimanual_lwr4.urdf] [--basis N] [--quiet]
-//! pbd-learn generate -o <dir> [--seed S] [--n N]          synthetic demos + truth.json
-//! pbd-learn evaluate <skill.json> --truth <truth.json>    error at the insertion points etc.
-//! pbd-learn demo [--demos data/demos] [-o out/skill.json] embedded demos -> skill -> evaluation
+//! pbd-learn observe <demo dir or files...> -o skill.json [--urdf FILE] [--basis N] [--quiet]
+//! pbd-learn generate -o <dir> [--seed S] [--n N]            synthetic demos + truth.json
+//! pbd-learn evaluate <skill.json> --truth <truth.json>      error at the insertion points etc.
+//! pbd-learn demo [--demos DIR] [-o skill.json]              embedded demos -> skill -> evaluation
+//! pbd-learn completions bash|zsh|fish|elvish|powershell
 //! ```
+//!
+//! Without `--urdf` the embedded robot description is used, without `--demos` the embedded
+//! demonstration set; outputs go where `-o` says (relative to the working directory).
+//! Exit codes: 0 success, 1 failure (one line naming what and where), 2 usage error.
 
-use pbd_learn::config::{default_urdf, load_model, ConfigSettings};
+use clap::{Args, CommandFactory, Parser, Subcommand};
+use pbd_learn::config::{load_model, ConfigSettings};
+use pbd_learn::embedded;
 use pbd_learn::evaluate::{evaluate, Evaluation, PoseError};
 use pbd_learn::pipeline::LearnSettings;
 use pbd_learn::synth::{generate, SynthSettings, TruthFile};
@@ -17,57 +25,79 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-const USAGE: &str = "usage:
-  pbd-learn observe <demo dir | .demo files...> -o <skill.json> [--urdf <file>] [--basis <n>] [--quiet]
-  pbd-learn generate -o <dir> [--seed <s>] [--n <demos>]
-  pbd-learn evaluate <skill.json> --truth <truth.json>
-  pbd-learn demo [--demos <dir>] [-o <skill.json>]";
-
-struct Args {
-    positional: Vec<String>,
-    options: Vec<(String, String)>,
-    flags: Vec<String>,
+#[derive(Parser)]
+#[command(
+    name = "pbd-learn",
+    version,
+    about = "Learning from observation: demonstrations -> skill file"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
 }
 
-fn parse(args: &[String]) -> Result<Args, String> {
-    let mut a = Args {
-        positional: vec![],
-        options: vec![],
-        flags: vec![],
-    };
-    let mut i = 0;
-    while i < args.len() {
-        let s = &args[i];
-        match s.as_str() {
-            "--quiet" | "-q" | "--help" | "-h" => a.flags.push(s.clone()),
-            _ if s.starts_with('-') => {
-                let v = args.get(i + 1).ok_or(format!("{s} needs a value"))?;
-                a.options.push((s.clone(), v.clone()));
-                i += 1;
-            }
-            _ => a.positional.push(s.clone()),
-        }
-        i += 1;
-    }
-    Ok(a)
+#[derive(Args)]
+struct LearnArgs {
+    /// Robot description (default: the embedded models/bimanual_lwr4.urdf).
+    #[arg(long, value_name = "FILE")]
+    urdf: Option<PathBuf>,
+    /// RBF basis functions per DMP dimension (2..=500).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(2..=500))]
+    basis: Option<u64>,
+    /// No progress on stderr.
+    #[arg(short, long)]
+    quiet: bool,
 }
 
-impl Args {
-    fn get(&self, names: &[&str]) -> Option<&str> {
-        self.options
-            .iter()
-            .rev()
-            .find(|(k, _)| names.contains(&k.as_str()))
-            .map(|(_, v)| v.as_str())
-    }
-    fn flag(&self, names: &[&str]) -> bool {
-        self.flags.iter().any(|f| names.contains(&f.as_str()))
-    }
-}
-
-fn repo_path(rel: &str) -> PathBuf {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    std::fs::canonicalize(&root).unwrap_or(root).join(rel)
+#[derive(Subcommand)]
+enum Command {
+    /// Learn a skill from demonstration files (section II of the paper).
+    Observe {
+        /// Demonstration files or directories of `*.demo` files.
+        #[arg(required = true, value_name = "DEMOS")]
+        inputs: Vec<PathBuf>,
+        /// The skill file to write.
+        #[arg(short, long, value_name = "SKILL.json")]
+        output: PathBuf,
+        #[command(flatten)]
+        learn: LearnArgs,
+    },
+    /// Generate synthetic demonstrations with their ground truth (truth.json).
+    Generate {
+        /// The directory to write.
+        #[arg(short, long, value_name = "DIR")]
+        output: PathBuf,
+        /// Random seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Number of demonstrations (2..=50).
+        #[arg(long = "n", value_name = "N", value_parser = clap::value_parser!(u64).range(2..=50))]
+        n_demos: Option<u64>,
+    },
+    /// Score a skill file against a demo set's ground truth.
+    Evaluate {
+        /// The skill file.
+        skill: PathBuf,
+        /// The `truth.json` of the demo set the skill was learned from.
+        #[arg(long, value_name = "FILE")]
+        truth: PathBuf,
+    },
+    /// Learn from the embedded demonstrations (or --demos) and score the skill.
+    Demo {
+        /// A demo set directory with its truth.json (default: the embedded set).
+        #[arg(long, value_name = "DIR")]
+        demos: Option<PathBuf>,
+        /// The skill file to write.
+        #[arg(short, long, value_name = "SKILL.json", default_value = "skill.json")]
+        output: PathBuf,
+        #[command(flatten)]
+        learn: LearnArgs,
+    },
+    /// Print a shell completion script.
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
 }
 
 /// Progress on stderr: redrawn bars on a terminal, one line per finished stage otherwise.
@@ -120,10 +150,9 @@ impl Progress {
     }
 }
 
-fn load_demos(inputs: &[String]) -> Result<Vec<Demo>, LearnError> {
+fn load_demos(inputs: &[PathBuf]) -> Result<Vec<Demo>, LearnError> {
     let mut demos = Vec::new();
-    for i in inputs {
-        let p = Path::new(i);
+    for p in inputs {
         if p.is_dir() {
             demos.extend(read_demo_dir(p)?);
         } else {
@@ -133,19 +162,19 @@ fn load_demos(inputs: &[String]) -> Result<Vec<Demo>, LearnError> {
     Ok(demos)
 }
 
-fn run_observe(
-    inputs: &[String],
-    out: &Path,
-    urdf: &Path,
-    basis: Option<usize>,
-    quiet: bool,
-) -> Result<(Learned, f64), LearnError> {
+fn run_observe(demos: &[Demo], out: &Path, a: &LearnArgs) -> Result<(Learned, f64), LearnError> {
     let t0 = Instant::now();
-    let demos = load_demos(inputs)?;
-    let model = load_model(urdf)?;
+    let (model, urdf_name) = match &a.urdf {
+        Some(p) => (load_model(p)?, p.display().to_string()),
+        None => (
+            embedded::default_model()?,
+            embedded::DEFAULT_URDF_NAME.to_string(),
+        ),
+    };
+    let quiet = a.quiet;
     let mut settings = LearnSettings::default();
-    if let Some(n) = basis {
-        settings = settings.with_basis(n);
+    if let Some(n) = a.basis {
+        settings = settings.with_basis(n as usize);
     }
     let config = ConfigSettings::default();
     let mut progress = Progress {
@@ -155,11 +184,11 @@ fn run_observe(
         tty: std::io::stderr().is_terminal(),
     };
     let learned = learn(
-        &demos,
+        demos,
         &settings,
         &config,
         &model,
-        &urdf.display().to_string(),
+        &urdf_name,
         &mut |s, d, n| progress.update(s, d, n),
     )?;
     progress.finish();
@@ -299,116 +328,81 @@ fn print_evaluation(e: &Evaluation) {
     println!("(orientations come from a 4-dof human arm model and are approximate: refinement corrects them)");
 }
 
-fn main_inner(argv: &[String]) -> Result<(), String> {
-    let Some(cmd) = argv.first() else {
-        return Err(USAGE.into());
-    };
-    let a = parse(&argv[1..])?;
-    if a.flag(&["--help", "-h"]) {
-        println!("{USAGE}");
-        return Ok(());
-    }
-    let err = |e: LearnError| e.to_string();
-    let urdf = a
-        .get(&["--urdf"])
-        .map(PathBuf::from)
-        .unwrap_or_else(default_urdf);
-    let basis = match a.get(&["--basis"]) {
-        Some(b) => Some(
-            b.parse::<usize>()
-                .map_err(|_| format!("--basis: `{b}` is not a count"))?,
-        ),
-        None => None,
-    };
-    match cmd.as_str() {
-        "observe" => {
-            if a.positional.is_empty() {
-                return Err(USAGE.into());
-            }
-            let out = PathBuf::from(a.get(&["-o", "--output"]).unwrap_or("skill.json"));
-            let (learned, wall) = run_observe(
-                &a.positional,
-                &out,
-                &urdf,
-                basis,
-                a.flag(&["--quiet", "-q"]),
-            )
-            .map_err(err)?;
-            summary(&learned, &out, wall);
-            Ok(())
+fn main_inner(cli: &Cli) -> Result<(), LearnError> {
+    match &cli.command {
+        Command::Observe {
+            inputs,
+            output,
+            learn,
+        } => {
+            let demos = load_demos(inputs)?;
+            let (learned, wall) = run_observe(&demos, output, learn)?;
+            summary(&learned, output, wall);
         }
-        "generate" => {
-            let out = PathBuf::from(
-                a.get(&["-o", "--output"])
-                    .ok_or("generate needs -o <dir>")?,
-            );
-            let seed: u64 = a
-                .get(&["--seed"])
-                .unwrap_or("1")
-                .parse()
-                .map_err(|_| "--seed must be an integer")?;
+        Command::Generate {
+            output,
+            seed,
+            n_demos,
+        } => {
             let mut s = SynthSettings::default();
-            if let Some(n) = a.get(&["--n"]) {
-                s.n_demos = n.parse().map_err(|_| "--n must be an integer")?;
+            if let Some(n) = n_demos {
+                s.n_demos = *n as usize;
             }
-            let set = generate(seed, &s);
-            set.save(&out, &s).map_err(err)?;
+            let set = generate(*seed, &s);
+            set.save(output, &s)?;
             println!(
                 "{} demonstrations (seed {seed}) and truth.json written to {}",
                 s.n_demos,
-                out.display()
+                output.display()
             );
-            Ok(())
         }
-        "evaluate" => {
-            let skill = a.positional.first().ok_or(USAGE)?;
-            let truth = a
-                .get(&["--truth"])
-                .ok_or("evaluate needs --truth <truth.json>")?;
-            let skill = Skill::load(Path::new(skill)).map_err(err)?;
-            let truth = TruthFile::load(Path::new(truth)).map_err(err)?;
-            print_evaluation(&evaluate(&skill, &truth).map_err(err)?);
-            Ok(())
+        Command::Evaluate { skill, truth } => {
+            let skill = Skill::load(skill)?;
+            let truth = TruthFile::load(truth)?;
+            print_evaluation(&evaluate(&skill, &truth)?);
         }
-        "demo" => {
-            let dir = a
-                .get(&["--demos"])
-                .map(PathBuf::from)
-                .unwrap_or_else(|| repo_path("data/demos"));
-            let out = a
-                .get(&["-o", "--output"])
-                .map(PathBuf::from)
-                .unwrap_or_else(|| repo_path("out/skill.json"));
-            println!("embedded demonstrations: {}", dir.display());
-            let (learned, wall) = run_observe(
-                &[dir.display().to_string()],
-                &out,
-                &urdf,
-                basis,
-                a.flag(&["--quiet", "-q"]),
-            )
-            .map_err(err)?;
-            summary(&learned, &out, wall);
-            let truth = TruthFile::load(&dir.join("truth.json")).map_err(err)?;
-            print_evaluation(&evaluate(&learned.skill, &truth).map_err(err)?);
+        Command::Demo {
+            demos,
+            output,
+            learn,
+        } => {
+            let (set, truth) = match demos {
+                Some(dir) => {
+                    println!("demonstrations: {}", dir.display());
+                    (
+                        read_demo_dir(dir)?,
+                        TruthFile::load(&dir.join("truth.json"))?,
+                    )
+                }
+                None => {
+                    println!("demonstrations: the embedded set (data/demos)");
+                    (embedded::demos()?, embedded::truth()?)
+                }
+            };
+            let (learned, wall) = run_observe(&set, output, learn)?;
+            summary(&learned, output, wall);
+            print_evaluation(&evaluate(&learned.skill, &truth)?);
             println!("\nplayback in the simulation through pbd-ctrl: examples/demo_skill.py (part of `make demo`)");
-            Ok(())
         }
-        "--help" | "-h" | "help" => {
-            println!("{USAGE}");
-            Ok(())
+        Command::Completions { shell } => {
+            clap_complete::generate(
+                *shell,
+                &mut Cli::command(),
+                "pbd-learn",
+                &mut std::io::stdout(),
+            );
         }
-        other => Err(format!("unknown command `{other}`\n{USAGE}")),
     }
+    Ok(())
 }
 
 fn main() -> ExitCode {
-    let argv: Vec<String> = std::env::args().skip(1).collect();
-    match main_inner(&argv) {
+    let cli = Cli::parse();
+    match main_inner(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("pbd-learn: {e}");
-            ExitCode::from(2)
+            ExitCode::FAILURE
         }
     }
 }

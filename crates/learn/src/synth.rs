@@ -745,13 +745,19 @@ impl DemoSet {
 }
 
 impl TruthFile {
+    /// Reads a `truth.json`.
     pub fn load(path: &std::path::Path) -> Result<Self, crate::LearnError> {
         let text = std::fs::read_to_string(path).map_err(|e| crate::LearnError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
-        serde_json::from_str(&text).map_err(|e| crate::LearnError::Truth {
-            path: path.display().to_string(),
+        Self::from_json(&text, &path.display().to_string())
+    }
+
+    /// Parses `truth.json` text (`source` names it in errors).
+    pub fn from_json(text: &str, source: &str) -> Result<Self, crate::LearnError> {
+        serde_json::from_str(text).map_err(|e| crate::LearnError::Truth {
+            path: source.to_string(),
             message: e.to_string(),
         })
     }

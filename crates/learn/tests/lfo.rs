@@ -1,6 +1,6 @@
 //! Acceptance tests of the learning-from-observation pipeline against synthetic ground truth.
 
-use pbd_learn::config::{default_urdf, load_model, optimise, track_from, ConfigSettings, HOME_Q};
+use pbd_learn::config::{optimise, track_from, ConfigSettings, HOME_Q};
 use pbd_learn::evaluate::{boundary_error, coop_rmse, evaluate, nominal_boundaries, PathRef};
 use pbd_learn::pipeline::{arms_of, LearnSettings};
 use pbd_learn::synth::{
@@ -10,7 +10,7 @@ use pbd_learn::synth::{
 use pbd_learn::{learn, Learned, Skill};
 
 fn run(set: &pbd_learn::synth::DemoSet) -> Learned {
-    let model = load_model(&default_urdf()).unwrap();
+    let model = pbd_learn::embedded::default_model().unwrap();
     learn(
         &set.demos,
         &LearnSettings::default(),
@@ -87,7 +87,7 @@ fn initial_configuration_keeps_margin_and_beats_the_naive_one() {
     assert_eq!(ic.q.len(), 15);
     // the ground-truth task path (what refinement converges to) is where the naive start fails
     let (_, canon, _) = set.task.canonical(10.0);
-    let model = load_model(&default_urdf()).unwrap();
+    let model = pbd_learn::embedded::default_model().unwrap();
     let r = optimise(
         &model,
         &arms_of(&canon),
@@ -271,7 +271,7 @@ fn tiny_demos_give_a_typed_error_or_a_skill_never_a_panic() {
             ..Default::default()
         },
     );
-    let model = load_model(&default_urdf()).unwrap();
+    let model = pbd_learn::embedded::default_model().unwrap();
     for keep in [2usize, 3, 5] {
         for d in set.demos.iter_mut() {
             d.truncate(keep);
@@ -299,7 +299,7 @@ fn fewer_than_two_demos_is_refused() {
             ..Default::default()
         },
     );
-    let model = load_model(&default_urdf()).unwrap();
+    let model = pbd_learn::embedded::default_model().unwrap();
     let r = learn(
         &set.demos,
         &LearnSettings::default(),

@@ -3,14 +3,14 @@
 //! pushes back on, an earlier session's profiles where this one did not go, and the `W_a`
 //! schedule from the absolute force onset.
 
-use pbd_learn::config::{default_urdf, load_model, ConfigSettings};
+use pbd_learn::config::ConfigSettings;
 use pbd_learn::pipeline::LearnSettings;
 use pbd_learn::refine::{refined_skill, NominalPath, Profiles, WaSettings};
 use pbd_learn::synth::{generate, SynthSettings};
 
 #[test]
 fn profiles_keep_forward_speed_gated_stiffness_and_earlier_sessions() {
-    let model = load_model(&default_urdf()).unwrap();
+    let model = pbd_learn::embedded::default_model().unwrap();
     let set = generate(7, &SynthSettings::default());
     let base = pbd_learn::learn(
         &set.demos,

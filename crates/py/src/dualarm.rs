@@ -667,6 +667,8 @@ fn dmat(
 pub fn register(parent: &Bound<'_, PyModule>) -> PyResult<()> {
     let m = PyModule::new(parent.py(), "dualarm")?;
     m.add_class::<PyModel>()?;
+    // the project's robot description (models/bimanual_lwr4.urdf), embedded in the wheel
+    m.add("DEFAULT_URDF", pbd_learn::embedded::DEFAULT_URDF)?;
     m.add_function(wrap_pyfunction!(absolute_relative, &m)?)?;
     m.add_function(wrap_pyfunction!(arms_from_absolute_relative, &m)?)?;
     m.add_function(wrap_pyfunction!(force_map, &m)?)?;

@@ -9,7 +9,8 @@ use crate::convert::{matrix, value_error};
 use numpy::{AllowTypeChange, PyArray1, PyArray2};
 use pbd_dualarm::{CoopPose, Pose};
 use pbd_learn as pl;
-use pbd_learn::config::{default_urdf, load_model, ConfigSettings};
+use pbd_learn::config::{load_model, ConfigSettings};
+use pbd_learn::embedded;
 use pbd_learn::evaluate::{boundary_error, coop_rmse, nominal_boundaries, PathRef, PoseError};
 use pbd_learn::pipeline::{arms_of, LearnSettings};
 use pbd_learn::synth::{SynthSettings, TruthFile};
@@ -226,7 +227,7 @@ impl PyDemoSet {
         d.set_item("manipulability_threshold", ic.manipulability_threshold)?;
         d.set_item("tracking_error_m", ic.max_position_error)?;
         // both initial configurations on the ground-truth task (what refinement converges to)
-        let model = load_model(&default_urdf()).map_err(value_error)?;
+        let model = embedded::default_model().map_err(value_error)?;
         let (_, gt10, _) = self.set.task.canonical(10.0);
         let gt_path = arms_of(&gt10);
         let cs = ConfigSettings::default();
@@ -414,14 +415,22 @@ fn learn(
     smoothing: f64,
 ) -> PyResult<PyLearned> {
     let demos: Vec<pl::Demo> = demos.iter().map(|d| d.0.clone()).collect();
-    let urdf = urdf.unwrap_or_else(default_urdf);
-    let model = load_model(&urdf).map_err(value_error)?;
+    let (model, urdf_name) = match urdf {
+        Some(p) => (
+            load_model(&p).map_err(value_error)?,
+            p.display().to_string(),
+        ),
+        None => (
+            embedded::default_model().map_err(value_error)?,
+            embedded::DEFAULT_URDF_NAME.to_string(),
+        ),
+    };
     let l = pl::learn(
         &demos,
         &settings(rate, n_basis, smoothing),
         &ConfigSettings::default(),
         &model,
-        &urdf.display().to_string(),
+        &urdf_name,
         &mut |_, _, _| {},
     )
     .map_err(value_error)?;
@@ -438,7 +447,15 @@ fn evaluate_skill<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let skill = pl::Skill::from_json(skill_json).map_err(value_error)?;
     let truth = TruthFile::load(&truth_path).map_err(value_error)?;
-    let e = pl::evaluate::evaluate(&skill, &truth).map_err(value_error)?;
+    evaluation_dict(py, &skill, &truth)
+}
+
+fn evaluation_dict<'py>(
+    py: Python<'py>,
+    skill: &pl::Skill,
+    truth: &TruthFile,
+) -> PyResult<Bound<'py, PyDict>> {
+    let e = pl::evaluate::evaluate(skill, truth).map_err(value_error)?;
     let d = PyDict::new(py);
     d.set_item(
         "relative_insertion",
@@ -456,9 +473,10 @@ fn evaluate_skill<'py>(
     Ok(d)
 }
 
-/// The embedded default demos (`data/demos`) -> skill file -> its error at the two insertion
-/// points against ground truth. Writes the skill to `output` (default `out/skill.json`) and
-/// returns the evaluation dict (plus `skill_path`, `runtime_s`, initial-configuration figures).
+/// The embedded default demos (`data/demos`, or the demo set in `demo_dir` with its
+/// `truth.json`) -> skill file -> its error at the two insertion points against ground truth.
+/// Writes the skill to `output` (default `skill.json` in the working directory) and returns
+/// the evaluation dict (plus `skill_path`, `runtime_s`, initial-configuration figures).
 #[pyfunction]
 #[pyo3(signature = (demo_dir=None, output=None))]
 fn run_embedded_demo<'py>(
@@ -466,19 +484,25 @@ fn run_embedded_demo<'py>(
     demo_dir: Option<PathBuf>,
     output: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let dir = demo_dir.unwrap_or_else(|| root.join("data/demos"));
-    let out = output.unwrap_or_else(|| root.join("out/skill.json"));
+    let out = output.unwrap_or_else(|| PathBuf::from("skill.json"));
     let t0 = std::time::Instant::now();
-    let demos = pl::read_demo_dir(&dir).map_err(value_error)?;
-    let urdf = default_urdf();
-    let model = load_model(&urdf).map_err(value_error)?;
+    let (demos, truth) = match &demo_dir {
+        Some(dir) => (
+            pl::read_demo_dir(dir).map_err(value_error)?,
+            TruthFile::load(&dir.join("truth.json")).map_err(value_error)?,
+        ),
+        None => (
+            embedded::demos().map_err(value_error)?,
+            embedded::truth().map_err(value_error)?,
+        ),
+    };
+    let model = embedded::default_model().map_err(value_error)?;
     let l = pl::learn(
         &demos,
         &LearnSettings::default(),
         &ConfigSettings::default(),
         &model,
-        &urdf.display().to_string(),
+        embedded::DEFAULT_URDF_NAME,
         &mut |_, _, _| {},
     )
     .map_err(value_error)?;
@@ -487,7 +511,7 @@ fn run_embedded_demo<'py>(
         std::fs::create_dir_all(p).map_err(|e| value_error(format!("{}: {e}", p.display())))?;
     }
     l.skill.save(&out).map_err(value_error)?;
-    let d = evaluate_skill(py, &l.skill.to_json(), dir.join("truth.json"))?;
+    let d = evaluation_dict(py, &l.skill, &truth)?;
     d.set_item("skill_path", out.display().to_string())?;
     d.set_item("runtime_s", runtime)?;
     d.set_item(

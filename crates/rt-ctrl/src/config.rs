@@ -5,8 +5,8 @@
 //! mode = "hold"                 # hold | joint | cartesian | script | dmp | teach | play | zero
 //! [plant]                       # the plant process pbd-ctrl spawns and supervises
 //! spawn = true
-//! command = [".venv/bin/python", "-m", "pbd_sim"]
-//! pythonpath = "sim"
+//! command = [".venv/bin/python", "-m", "pbd_sim"]   # default: see `default_python`
+//! pythonpath = ""
 //! args = ["--no-grasp"]         # extra plant arguments
 //! duration = 5.0                # simulated seconds the plant runs (--duration)
 //! prefix = "pbd/ctrl"           # iceoryx2 service prefix (default "pbd/ctrl-<pid>")
@@ -106,6 +106,21 @@ pub enum Mode {
 }
 
 impl Mode {
+    /// Every mode.
+    pub const ALL: [Mode; 8] = [
+        Mode::Zero,
+        Mode::Hold,
+        Mode::Joint,
+        Mode::Cartesian,
+        Mode::Script,
+        Mode::Dmp,
+        Mode::Teach,
+        Mode::Play,
+    ];
+    /// The mode of a [`Mode::code`].
+    pub fn from_code(code: u64) -> Option<Mode> {
+        Mode::ALL.into_iter().find(|m| m.code() == code)
+    }
     /// Parses a mode name (`hold`, `joint`, ...).
     pub fn parse(s: &str) -> Option<Mode> {
         Some(match s {
@@ -168,12 +183,27 @@ pub struct PlantConfig {
     pub spin: bool,
 }
 
+/// The Python that runs the plant by default: the active virtual environment's
+/// (`$VIRTUAL_ENV/bin/python`), else `.venv/bin/python` of the working directory (the
+/// repository's, where `make` installs `pbd_sim`), else `python3` from `PATH`.
+pub fn default_python() -> String {
+    let venv = std::env::var_os("VIRTUAL_ENV")
+        .map(|v| Path::new(&v).join("bin/python"))
+        .filter(|p| p.exists());
+    let local = Path::new(".venv/bin/python");
+    match venv {
+        Some(p) => p.display().to_string(),
+        None if local.exists() => local.display().to_string(),
+        None => "python3".into(),
+    }
+}
+
 impl Default for PlantConfig {
     fn default() -> Self {
         Self {
             spawn: true,
-            command: vec![".venv/bin/python".into(), "-m".into(), "pbd_sim".into()],
-            pythonpath: "sim".into(),
+            command: vec![default_python(), "-m".into(), "pbd_sim".into()],
+            pythonpath: String::new(),
             args: Vec::new(),
             duration: 5.0,
             prefix: String::new(),
@@ -767,12 +797,36 @@ fn finite(what: &str, v: f64, min: f64) -> Result<(), ConfigError> {
     Ok(())
 }
 
+/// A TOML error on one line: `line L, column C (`the line`): message` (the parser's own rendering draws the
+/// line with a caret over several lines).
+fn one_line(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().trim().replace('\n', " ");
+    match e.span() {
+        Some(span) => {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let start = before.rfind('\n').map_or(0, |i| i + 1);
+            let column = before.len() - start + 1;
+            let source: String = text[start..]
+                .lines()
+                .next()
+                .unwrap_or("")
+                .trim()
+                .chars()
+                .take(80)
+                .collect();
+            format!("line {line}, column {column} (`{source}`): {msg}")
+        }
+        None => msg,
+    }
+}
+
 impl Config {
     /// Parses TOML text (`path` only names it in errors) and validates it.
     pub fn from_toml(text: &str, path: &str) -> Result<Config, ConfigError> {
         let c: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
             path: path.into(),
-            detail: e.to_string(),
+            detail: one_line(text, &e),
         })?;
         c.validate()?;
         Ok(c)

@@ -1,23 +1,21 @@
-//! `pbd-ctrl`: the controller daemon, its control client and two plumbing tools:
+//! `pbd-ctrl`: the controller daemon, its control client and two plumbing tools
+//! (`pbd-ctrl --help`, and `--help` on each subcommand):
 //!
+//! - `pbd-ctrl run` runs the controller daemon: spawns and supervises the plant, runs the
+//!   lockstep (or paced) loop with the watchdog, writes the MCAP log and prints loop statistics
+//!   (a JSON line `{"pbd_ctrl": {...}}` on stdout, a readable summary on stderr). See
+//!   `pbd_rt_ctrl::daemon` and `pbd_rt_ctrl::config`.
+//! - `pbd-ctrl ctl --prefix P status|stop|mode M|gripper L R|load SCRIPT.toml|save-skill PATH|nu-scale X`
+//!   talks to a running daemon's control service (iceoryx2 request-response `P/control`) and
+//!   prints the answer as JSON (mode and error by name, the reason of a refusal).
 //! - `pbd-ctrl wire-layout` prints the sizes, offsets and type names of the wire structs as JSON
-//!   (the Python plant's ctypes mirror is tested against it);
-//! - `pbd-ctrl echo-hold [--prefix P] [--spin] [--ticks N] [--kp KP] [--kd KD]
-//!   [--startup-timeout-ms T] [--idle-timeout-ms T] [--corrupt-seq-at K]` answers every plant
-//!   state with a command of the same `seq` holding a joint PD around the first received
-//!   configuration (no gravity compensation: it proves the IPC contract, it is not a
-//!   controller). It exits after N ticks or when the plant has been silent for the idle
-//!   timeout, and prints a JSON summary. `--corrupt-seq-at K` answers tick K with a wrong
-//!   `seq` (to test the plant's check).
+//!   (the Python plant's ctypes mirror is tested against it).
+//! - `pbd-ctrl echo-hold` answers every plant state with a command of the same `seq` holding a
+//!   joint PD around the first received configuration (no gravity compensation: it proves the
+//!   IPC contract, it is not a controller).
+//! - `pbd-ctrl completions bash|zsh|fish|elvish|powershell` prints a shell completion script.
 //!
-//! - `pbd-ctrl ctl --prefix P status|stop|mode M|gripper open|close open|close|load SCRIPT.toml|save-skill PATH|nu-scale X`
-//!   talks to a running daemon's control service (iceoryx2 request-response `P/control`) and prints the
-//!   answer as JSON.
-//! - `pbd-ctrl run [--config scenario.toml] [--paced] [--mode M] [--prefix P] [--log PATH]
-//!   [--duration S] [--no-spawn] [--plant-arg ARG]...` runs the controller daemon: spawns and
-//!   supervises the plant, runs the lockstep (or paced) loop with the watchdog, writes the MCAP
-//!   log and prints loop statistics (a JSON line `{"pbd_ctrl": {...}}` on stdout, a readable
-//!   summary on stderr). See `pbd_rt_ctrl::daemon` and `pbd_rt_ctrl::config`.
+//! Exit codes: 0 success, 1 failure (one line on stderr naming what and where), 2 usage error.
 
 use core::time::Duration;
 use std::process::ExitCode;
@@ -27,63 +25,173 @@ use pbd_rt_ctrl::ipc::{IceoryxPlant, IpcSettings, WaitMode};
 use pbd_rt_ctrl::plant::{Plant, PlantError};
 use pbd_rt_ctrl::wire::{self, PlantCommand, PlantState, N_JOINTS};
 
-const USAGE: &str = "usage: pbd-ctrl run [--config F] [--paced] [--mode hold|joint|cartesian|script|dmp|teach|play|zero] [--prefix P] [--log PATH] [--duration S] [--no-spawn] [--plant-arg ARG]...\n       pbd-ctrl ctl --prefix P status|stop|mode M|gripper open|close open|close|load SCRIPT.toml|save-skill PATH|nu-scale X\n       pbd-ctrl wire-layout\n       pbd-ctrl echo-hold [--prefix P] [--spin] [--ticks N] [--kp KP] [--kd KD] [--startup-timeout-ms T] [--idle-timeout-ms T] [--corrupt-seq-at K]";
+use clap::{Args, CommandFactory, Parser, Subcommand, ValueEnum};
+use pbd_rt_ctrl::config::{Config, Mode};
+use pbd_rt_ctrl::service::{kind, request, ControlRequest};
 
-#[derive(Debug)]
-struct EchoArgs {
-    prefix: String,
-    spin: bool,
-    ticks: u64,
-    kp: f64,
-    kd: f64,
-    startup_timeout: Duration,
-    idle_timeout: Duration,
-    corrupt_seq_at: Option<u64>,
+#[derive(Parser)]
+#[command(
+    name = "pbd-ctrl",
+    version,
+    about = "The 2 kHz bi-manual controller daemon and its tools"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
 }
 
-fn parse_echo(args: &[String]) -> Result<EchoArgs, String> {
-    let mut a = EchoArgs {
-        prefix: "pbd".into(),
-        spin: false,
-        ticks: u64::MAX,
-        kp: 300.0,
-        kd: 15.0,
-        startup_timeout: Duration::from_secs(30),
-        idle_timeout: Duration::from_secs(2),
-        corrupt_seq_at: None,
-    };
-    let mut it = args.iter();
-    while let Some(flag) = it.next() {
-        let mut value = |name: &str| {
-            it.next()
-                .cloned()
-                .ok_or_else(|| format!("{name} needs a value"))
-        };
-        let num = |name: &str, v: String| -> Result<f64, String> {
-            v.parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| format!("{name}: not a finite number: {v:?}"))
-        };
-        let int = |name: &str, v: String| -> Result<u64, String> {
-            v.parse::<u64>()
-                .map_err(|_| format!("{name}: not a non-negative integer: {v:?}"))
-        };
-        match flag.as_str() {
-            "--prefix" => a.prefix = value("--prefix")?,
-            "--spin" => a.spin = true,
-            "--ticks" => a.ticks = int("--ticks", value("--ticks")?)?,
-            "--kp" => a.kp = num("--kp", value("--kp")?)?,
-            "--kd" => a.kd = num("--kd", value("--kd")?)?,
-            "--startup-timeout-ms" => {
-                a.startup_timeout = Duration::from_millis(int(flag, value(flag)?)?)
-            }
-            "--idle-timeout-ms" => a.idle_timeout = Duration::from_millis(int(flag, value(flag)?)?),
-            "--corrupt-seq-at" => a.corrupt_seq_at = Some(int(flag, value(flag)?)?),
-            other => return Err(format!("unknown option {other:?}")),
-        }
-    }
-    Ok(a)
+#[derive(Subcommand)]
+enum Command {
+    /// Run the controller daemon with the plant (a scenario file, overridden by the options).
+    Run(RunArgs),
+    /// Send one request to a running daemon's control service and print the answer as JSON.
+    Ctl(CtlArgs),
+    /// Print the wire structs' sizes, offsets and type names as JSON.
+    WireLayout,
+    /// Answer every plant state with a joint PD hold (an IPC contract check, not a controller).
+    EchoHold(EchoArgs),
+    /// Print a shell completion script.
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
+}
+
+fn parse_mode(s: &str) -> Result<Mode, String> {
+    Mode::parse(s).ok_or_else(|| {
+        let names: Vec<&str> = Mode::ALL.iter().map(|m| m.name()).collect();
+        format!("unknown mode {s:?} (one of {})", names.join(", "))
+    })
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    s.parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite() && *x > 0.0)
+        .ok_or_else(|| format!("not a positive number: {s:?}"))
+}
+
+fn finite(s: &str) -> Result<f64, String> {
+    s.parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite())
+        .ok_or_else(|| format!("not a finite number: {s:?}"))
+}
+
+#[derive(Args)]
+struct RunArgs {
+    /// Scenario file (TOML; every key optional, see examples/scenario.toml).
+    #[arg(long, value_name = "FILE")]
+    config: Option<std::path::PathBuf>,
+    /// Absolute 2 kHz deadlines (SCHED_FIFO and mlockall when permitted) instead of lockstep.
+    #[arg(long)]
+    paced: bool,
+    /// The mode to start in.
+    #[arg(long, value_parser = parse_mode)]
+    mode: Option<Mode>,
+    /// iceoryx2 service prefix ("" = pbd/ctrl-<pid>).
+    #[arg(long)]
+    prefix: Option<String>,
+    /// MCAP log path ("" disables the log).
+    #[arg(long, value_name = "PATH")]
+    log: Option<String>,
+    /// Simulated seconds the plant runs.
+    #[arg(long, value_name = "S", value_parser = positive)]
+    duration: Option<f64>,
+    /// Do not spawn the plant: wait for one started separately.
+    #[arg(long)]
+    no_spawn: bool,
+    /// Busy-poll on both sides.
+    #[arg(long)]
+    spin: bool,
+    /// The plant's command line, replacing `[plant] command` (e.g. "python3 -m pbd_sim").
+    #[arg(long, value_name = "COMMAND")]
+    plant: Option<String>,
+    /// One more argument for the plant (repeatable, e.g. --plant-arg=--no-grasp).
+    #[arg(long = "plant-arg", value_name = "ARG", allow_hyphen_values = true)]
+    plant_args: Vec<String>,
+}
+
+#[derive(Args)]
+struct CtlArgs {
+    /// The daemon's service prefix (its `[plant] prefix`), before the request.
+    #[arg(long)]
+    prefix: String,
+    #[command(subcommand)]
+    request: Request,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Grip {
+    #[value(alias = "0")]
+    Open,
+    #[value(alias = "closed", alias = "1")]
+    Close,
+}
+
+#[derive(Subcommand)]
+enum Request {
+    /// Status only.
+    Status,
+    /// Stop the daemon (finalises the log, terminates the plant).
+    Stop,
+    /// Switch to a mode.
+    Mode {
+        /// zero, hold, joint, cartesian, script, dmp, teach or play.
+        #[arg(value_parser = parse_mode)]
+        mode: Mode,
+    },
+    /// Set both gripper commands.
+    Gripper {
+        /// Left gripper.
+        left: Grip,
+        /// Right gripper.
+        right: Grip,
+    },
+    /// Load the [[script]] segments of a TOML file (played in mode script).
+    Load {
+        /// The TOML file.
+        path: std::path::PathBuf,
+    },
+    /// Teach mode: write the refined skill to a file.
+    SaveSkill {
+        /// Where to write it.
+        path: std::path::PathBuf,
+    },
+    /// Play mode: set the operator's speed scale, in (0, 4].
+    NuScale {
+        /// The scale.
+        #[arg(value_parser = positive)]
+        value: f64,
+    },
+}
+
+#[derive(Args)]
+struct EchoArgs {
+    /// iceoryx2 service prefix.
+    #[arg(long, default_value = "pbd")]
+    prefix: String,
+    /// Busy-poll for states instead of waiting on the event.
+    #[arg(long)]
+    spin: bool,
+    /// Stop after this many ticks.
+    #[arg(long, default_value_t = u64::MAX)]
+    ticks: u64,
+    /// Joint stiffness [N m/rad].
+    #[arg(long, default_value_t = 300.0, value_parser = finite)]
+    kp: f64,
+    /// Joint damping [N m s/rad].
+    #[arg(long, default_value_t = 15.0, value_parser = finite)]
+    kd: f64,
+    /// Wait this long for the first state [ms].
+    #[arg(long, default_value_t = 30_000)]
+    startup_timeout_ms: u64,
+    /// Exit after this much plant silence [ms].
+    #[arg(long, default_value_t = 2_000)]
+    idle_timeout_ms: u64,
+    /// Answer tick K with a wrong seq (to test the plant's check).
+    #[arg(long, value_name = "K")]
+    corrupt_seq_at: Option<u64>,
 }
 
 /// Summary of an echo-hold run.
@@ -98,6 +206,10 @@ struct EchoStats {
 }
 
 fn echo_hold(a: &EchoArgs) -> Result<(), PlantError> {
+    let (startup_timeout, idle_timeout) = (
+        Duration::from_millis(a.startup_timeout_ms),
+        Duration::from_millis(a.idle_timeout_ms),
+    );
     let settings = IpcSettings::default()
         .prefix(&a.prefix)
         .node_name("pbd-ctrl-echo")
@@ -131,9 +243,9 @@ fn echo_hold(a: &EchoArgs) -> Result<(), PlantError> {
     };
     while s.ticks < a.ticks {
         let timeout = if s.ticks == 0 {
-            a.startup_timeout
+            startup_timeout
         } else {
-            a.idle_timeout
+            idle_timeout
         };
         let got = match plant.recv_state(&mut st, timeout) {
             Ok(got) => got,
@@ -175,130 +287,95 @@ fn echo_hold(a: &EchoArgs) -> Result<(), PlantError> {
         s.sum_compute_ns += dt;
         s.ticks += 1;
     }
-    let opt = |v: Option<u64>| v.map_or("null".to_string(), |x| x.to_string());
+    let mean_us = if s.ticks > 0 {
+        s.sum_compute_ns as f64 / s.ticks as f64 / 1e3
+    } else {
+        0.0
+    };
     println!(
-        "{{\"ticks\":{},\"first_seq\":{},\"last_seq\":{},\"seq_gaps\":{},\"ended_by\":\"{}\",\"mean_compute_us\":{:.3},\"max_compute_us\":{:.3},\"dead_nodes_cleaned\":{},\"wait\":\"{}\"}}",
-        s.ticks,
-        opt(s.first_seq),
-        opt(s.last_seq),
-        s.seq_gaps,
-        s.ended_by,
-        if s.ticks > 0 { s.sum_compute_ns as f64 / s.ticks as f64 / 1e3 } else { 0.0 },
-        s.max_compute_ns as f64 / 1e3,
-        cleanup.cleanups,
-        if a.spin { "spin" } else { "event" },
+        "{}",
+        serde_json::json!({
+            "ticks": s.ticks,
+            "first_seq": s.first_seq,
+            "last_seq": s.last_seq,
+            "seq_gaps": s.seq_gaps,
+            "ended_by": s.ended_by,
+            "mean_compute_us": mean_us,
+            "max_compute_us": s.max_compute_ns as f64 / 1e3,
+            "dead_nodes_cleaned": cleanup.cleanups,
+            "wait": if a.spin { "spin" } else { "event" },
+        })
     );
     Ok(())
 }
 
-fn parse_run(args: &[String]) -> Result<pbd_rt_ctrl::config::Config, String> {
-    use pbd_rt_ctrl::config::{Config, Mode};
-    let mut cfg: Option<Config> = None;
-    let mut overrides: Vec<(String, String)> = Vec::new();
-    let mut it = args.iter();
-    while let Some(flag) = it.next() {
-        let mut value = || {
-            it.next()
-                .cloned()
-                .ok_or_else(|| format!("{flag} needs a value"))
-        };
-        match flag.as_str() {
-            "--config" => {
-                let path = value()?;
-                cfg = Some(Config::load(std::path::Path::new(&path)).map_err(|e| e.to_string())?)
-            }
-            "--paced" | "--no-spawn" | "--spin" => overrides.push((flag.clone(), String::new())),
-            "--mode" | "--prefix" | "--log" | "--duration" | "--plant-arg" => {
-                overrides.push((flag.clone(), value()?))
-            }
-            other => return Err(format!("unknown option {other:?}")),
+/// The scenario of `run`: the file (or the defaults), then the options on top, validated.
+fn run_config(a: &RunArgs) -> Result<Config, String> {
+    let mut cfg = match &a.config {
+        Some(path) => Config::load(path).map_err(|e| e.to_string())?,
+        None => Config::default(),
+    };
+    cfg.looping.paced |= a.paced;
+    cfg.plant.spawn &= !a.no_spawn;
+    cfg.plant.spin |= a.spin;
+    if let Some(m) = a.mode {
+        cfg.mode = m;
+    }
+    if let Some(p) = &a.prefix {
+        cfg.plant.prefix = p.clone();
+    }
+    if let Some(l) = &a.log {
+        cfg.log.path = l.clone();
+    }
+    if let Some(d) = a.duration {
+        cfg.plant.duration = d;
+    }
+    if let Some(cmd) = &a.plant {
+        cfg.plant.command = cmd.split_whitespace().map(str::to_string).collect();
+        if cfg.plant.command.is_empty() {
+            return Err("--plant: empty command".into());
         }
     }
-    let mut cfg = cfg.unwrap_or_default();
-    for (k, v) in overrides {
-        match k.as_str() {
-            "--paced" => cfg.looping.paced = true,
-            "--no-spawn" => cfg.plant.spawn = false,
-            "--spin" => cfg.plant.spin = true,
-            "--mode" => {
-                cfg.mode = Mode::parse(&v).ok_or_else(|| {
-                    format!("unknown mode {v:?} (hold, joint, cartesian, script, dmp, zero)")
-                })?
-            }
-            "--prefix" => cfg.plant.prefix = v,
-            "--log" => cfg.log.path = v,
-            "--duration" => {
-                cfg.plant.duration = v
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|x| x.is_finite() && *x > 0.0)
-                    .ok_or_else(|| format!("--duration: not a positive number: {v:?}"))?
-            }
-            "--plant-arg" => cfg.plant.args.push(v),
-            _ => {}
-        }
-    }
+    cfg.plant.args.extend(a.plant_args.iter().cloned());
     cfg.validate().map_err(|e| e.to_string())?;
     Ok(cfg)
 }
 
-fn ctl_cmd(args: &[String]) -> ExitCode {
-    use pbd_rt_ctrl::config::Mode;
-    use pbd_rt_ctrl::service::{kind, request, ControlRequest};
-    let mut prefix = None;
-    let mut rest: Vec<&str> = Vec::new();
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        if a == "--prefix" {
-            prefix = it.next().cloned();
-        } else {
-            rest.push(a);
-        }
-    }
-    let fail = |msg: String| {
-        eprintln!("pbd-ctrl ctl: {msg}\n{USAGE}");
-        ExitCode::from(2)
-    };
-    let Some(prefix) = prefix else {
-        return fail("--prefix P is required (the daemon's service prefix)".into());
-    };
+fn ctl_cmd(a: &CtlArgs) -> ExitCode {
+    let prefix = &a.prefix;
     let mut req = ControlRequest::default();
-    match rest.as_slice() {
-        ["status"] => req.kind = kind::STATUS,
-        ["stop"] => req.kind = kind::STOP,
-        ["mode", m] => match Mode::parse(m) {
-            Some(m) => {
-                req.kind = kind::SET_MODE;
-                req.mode = m.code();
-            }
-            None => return fail(format!("unknown mode {m:?}")),
-        },
-        ["gripper", l, r] => {
-            let g = |s: &str| match s {
-                "open" | "0" => Some(0),
-                "close" | "closed" | "1" => Some(1),
-                _ => None,
-            };
-            match (g(l), g(r)) {
-                (Some(a), Some(b)) => {
-                    req.kind = kind::GRIPPER;
-                    req.gripper = [a, b];
-                }
-                _ => return fail("gripper values are open|close".into()),
-            }
+    let fail = |msg: String| {
+        eprintln!("pbd-ctrl ctl: {msg}");
+        ExitCode::FAILURE
+    };
+    match &a.request {
+        Request::Status => req.kind = kind::STATUS,
+        Request::Stop => req.kind = kind::STOP,
+        Request::Mode { mode } => {
+            req.kind = kind::SET_MODE;
+            req.mode = mode.code();
         }
-        [verb @ ("load" | "save-skill"), path] => {
-            let abs = if *verb == "load" {
-                std::fs::canonicalize(path).map(|p| p.display().to_string())
+        Request::Gripper { left, right } => {
+            req.kind = kind::GRIPPER;
+            req.gripper = [*left as u64, *right as u64];
+        }
+        Request::Load { path } | Request::SaveSkill { path } => {
+            let load = matches!(a.request, Request::Load { .. });
+            let abs = if load {
+                std::fs::canonicalize(path)
             } else {
-                std::path::absolute(path).map(|p| p.display().to_string())
+                std::path::absolute(path)
             }
-            .unwrap_or_else(|_| path.to_string());
+            .map_err(|e| format!("{}: {e}", path.display()));
+            let abs = match abs {
+                Ok(p) => p.display().to_string(),
+                Err(e) => return fail(e),
+            };
             let b = abs.as_bytes();
             if b.len() > req.path.len() {
-                return fail("path longer than 256 bytes".into());
+                return fail(format!("{abs}: path longer than {} bytes", req.path.len()));
             }
-            req.kind = if *verb == "load" {
+            req.kind = if load {
                 kind::LOAD_SCRIPT
             } else {
                 kind::SAVE_SKILL
@@ -306,37 +383,31 @@ fn ctl_cmd(args: &[String]) -> ExitCode {
             req.path[..b.len()].copy_from_slice(b);
             req.path_len = b.len() as u64;
         }
-        ["nu-scale", v] => match v.parse::<f64>() {
-            Ok(x) => {
-                req.kind = kind::NU_SCALE;
-                req.value = x;
-            }
-            Err(_) => return fail(format!("nu-scale needs a number, got {v:?}")),
-        },
-        _ => return fail(format!("unknown request {rest:?}")),
+        Request::NuScale { value } => {
+            req.kind = kind::NU_SCALE;
+            req.value = *value;
+        }
     }
-    match request(&prefix, &req, Duration::from_secs(5)) {
+    match request(prefix, &req, Duration::from_secs(5)) {
         Ok(r) => {
             println!("{}", r.to_json());
             if r.ok == 1 {
                 ExitCode::SUCCESS
             } else {
+                eprintln!("pbd-ctrl ctl: refused: {}", r.reason());
                 ExitCode::FAILURE
             }
         }
-        Err(e) => {
-            eprintln!("pbd-ctrl ctl: {e}");
-            ExitCode::FAILURE
-        }
+        Err(e) => fail(e),
     }
 }
 
-fn run_cmd(args: &[String]) -> ExitCode {
-    let cfg = match parse_run(args) {
+fn run_cmd(a: &RunArgs) -> ExitCode {
+    let cfg = match run_config(a) {
         Ok(c) => c,
         Err(e) => {
-            eprintln!("pbd-ctrl run: {e}\n{USAGE}");
-            return ExitCode::from(2);
+            eprintln!("pbd-ctrl run: {e}");
+            return ExitCode::FAILURE;
         }
     };
     match pbd_rt_ctrl::daemon::run_with_service(&cfg) {
@@ -386,30 +457,29 @@ fn run_cmd(args: &[String]) -> ExitCode {
 
 fn main() -> ExitCode {
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.first().map(String::as_str) {
-        Some("wire-layout") => {
+    let cli = Cli::parse();
+    match &cli.command {
+        Command::WireLayout => {
             println!("{}", wire::layout_json());
             ExitCode::SUCCESS
         }
-        Some("run") => run_cmd(&args[1..]),
-        Some("ctl") => ctl_cmd(&args[1..]),
-        Some("echo-hold") => match parse_echo(&args[1..]) {
-            Ok(a) => match echo_hold(&a) {
-                Ok(()) => ExitCode::SUCCESS,
-                Err(e) => {
-                    eprintln!("pbd-ctrl echo-hold: {e}");
-                    ExitCode::FAILURE
-                }
-            },
+        Command::Run(a) => run_cmd(a),
+        Command::Ctl(a) => ctl_cmd(a),
+        Command::EchoHold(a) => match echo_hold(a) {
+            Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
-                eprintln!("pbd-ctrl echo-hold: {e}\n{USAGE}");
-                ExitCode::from(2)
+                eprintln!("pbd-ctrl echo-hold: {e}");
+                ExitCode::FAILURE
             }
         },
-        _ => {
-            eprintln!("{USAGE}");
-            ExitCode::from(2)
+        Command::Completions { shell } => {
+            clap_complete::generate(
+                *shell,
+                &mut Cli::command(),
+                "pbd-ctrl",
+                &mut std::io::stdout(),
+            );
+            ExitCode::SUCCESS
         }
     }
 }

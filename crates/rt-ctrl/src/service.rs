@@ -75,16 +75,36 @@ impl Default for ControlRequest {
     }
 }
 
+/// Why a request was refused ([`ControlResponse::error`]), by code: 0 none, 1 unknown
+/// request kind, 2 unknown mode, 3 bad gripper command, 4 bad file, 5 loop busy, 6 not
+/// available (e.g. no teach mode set up), 7 value out of range.
+pub const ERROR_NAMES: [&str; 8] = [
+    "none",
+    "unknown-request",
+    "unknown-mode",
+    "bad-gripper",
+    "bad-file",
+    "loop-busy",
+    "not-available",
+    "out-of-range",
+];
+
+/// Longest reason a refusal carries back ([`ControlResponse::reason`]) [bytes].
+pub const REASON_MAX: usize = 240;
+
 /// The daemon's answer: whether the request was accepted, and the status.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
 #[type_name("pbd::ControlResponse")]
 pub struct ControlResponse {
     /// 1 accepted, 0 rejected.
     pub ok: u64,
-    /// Why rejected: 1 unknown kind, 2 unknown mode, 3 bad gripper, 4 bad file, 5 loop busy,
-    /// 6 not available (e.g. no teach mode set up), 7 value out of range.
+    /// Why rejected, an index into [`ERROR_NAMES`].
     pub error: u64,
+    /// Length of `reason`.
+    pub reason_len: u64,
+    /// Why rejected, in words (UTF-8, cut at a character boundary to [`REASON_MAX`] bytes).
+    pub reason: [u8; REASON_MAX],
     /// Commanded mode code.
     pub mode: u64,
     /// 1 while in safe hold.
@@ -115,6 +135,83 @@ pub struct ControlResponse {
     pub play_phase: f64,
     pub play_nu: f64,
     pub play_nu_scale: f64,
+}
+
+impl Default for ControlResponse {
+    fn default() -> Self {
+        Self {
+            ok: 0,
+            error: 0,
+            reason_len: 0,
+            reason: [0; REASON_MAX],
+            mode: 0,
+            safe_hold: 0,
+            ticks: 0,
+            seq: 0,
+            sim_time: 0.0,
+            faults: 0,
+            tracking_error: 0.0,
+            script_time: 0.0,
+            script_done: 0,
+            teach_cycle: 0,
+            teach_phase: 0.0,
+            teach_nu: 0.0,
+            play_stage: 0,
+            play_phase: 0.0,
+            play_nu: 0.0,
+            play_nu_scale: 0.0,
+        }
+    }
+}
+
+impl ControlResponse {
+    /// Sets the reason (cut to [`REASON_MAX`] bytes at a character boundary).
+    pub fn set_reason(&mut self, reason: &str) {
+        let mut n = reason.len().min(REASON_MAX);
+        while !reason.is_char_boundary(n) {
+            n -= 1;
+        }
+        self.reason[..n].copy_from_slice(&reason.as_bytes()[..n]);
+        self.reason_len = n as u64;
+    }
+
+    /// The reason, empty when accepted.
+    pub fn reason(&self) -> String {
+        let n = (self.reason_len as usize).min(REASON_MAX);
+        String::from_utf8_lossy(&self.reason[..n]).into_owned()
+    }
+
+    /// The answer as one JSON object: `ok`, `error` (a name of [`ERROR_NAMES`]) and `reason`,
+    /// `mode` (a name, see [`Mode::name`]) and the status.
+    pub fn to_json(&self) -> String {
+        let stage = ["none", "move", "settle", "skill", "done"]
+            .get(self.play_stage as usize)
+            .unwrap_or(&"none");
+        serde_json::json!({
+            "ok": self.ok == 1,
+            "error": ERROR_NAMES.get(self.error as usize).copied().unwrap_or("unknown"),
+            "error_code": self.error,
+            "reason": self.reason(),
+            "mode": Mode::from_code(self.mode).map_or("unknown", Mode::name),
+            "mode_code": self.mode,
+            "safe_hold": self.safe_hold == 1,
+            "ticks": self.ticks,
+            "seq": self.seq,
+            "sim_time": self.sim_time,
+            "faults": self.faults,
+            "tracking_error": self.tracking_error,
+            "script_time": self.script_time,
+            "script_done": self.script_done == 1,
+            "teach_cycle": self.teach_cycle,
+            "teach_phase": self.teach_phase,
+            "teach_nu": self.teach_nu,
+            "play_stage": stage,
+            "play_phase": self.play_phase,
+            "play_nu": self.play_nu,
+            "play_nu_scale": self.play_nu_scale,
+        })
+        .to_string()
+    }
 }
 
 /// A checked command on its way to the loop ([`vet`]).
@@ -260,33 +357,22 @@ impl Commands for ServiceCommands {
             teach: ctrl.teach_status(),
             play: ctrl.play_status(),
             available: core::array::from_fn(|c| {
-                mode_from_code(c as u64).is_some_and(|m| ctrl.can_enter(m))
+                Mode::from_code(c as u64).is_some_and(|m| ctrl.can_enter(m))
             }),
         });
         stop
     }
 }
 
-fn mode_from_code(c: u64) -> Option<Mode> {
-    [
-        Mode::Zero,
-        Mode::Hold,
-        Mode::Joint,
-        Mode::Cartesian,
-        Mode::Script,
-        Mode::Dmp,
-        Mode::Teach,
-        Mode::Play,
-    ]
-    .into_iter()
-    .find(|m| m.code() == c)
-}
-
 fn load_script(bytes: &[u8]) -> Result<Vec<Segment>, String> {
     let path = std::str::from_utf8(bytes).map_err(|e| format!("script path: {e}"))?;
     let text = crate::config::read_input(std::path::Path::new(path))
         .map_err(|e| format!("{path}: {e}"))?;
-    let mut cfg = Config::from_toml(&text, path).map_err(|e| e.to_string())?;
+    let mut cfg = Config::from_toml(&text, path).map_err(|e| match e {
+        // a range error names the field; the file is named here
+        crate::config::ConfigError::Invalid { .. } => format!("{path}: {e}"),
+        e => e.to_string(),
+    })?;
     if cfg.script.is_empty() {
         return Err(format!("{path}: no [[script]] segments"));
     }
@@ -345,7 +431,7 @@ fn serve(
     // what the modes have before the loop's first snapshot says it: the configuration's inputs
     let mut last = Snapshot {
         available: core::array::from_fn(|c| {
-            mode_from_code(c as u64).is_some_and(|m| match m {
+            Mode::from_code(c as u64).is_some_and(|m| match m {
                 Mode::Script => !base.script.is_empty(),
                 Mode::Dmp => !base.dmp.path.is_empty(),
                 Mode::Teach => !base.teach.skill.is_empty(),
@@ -385,6 +471,7 @@ fn serve(
                 eprintln!("pbd-ctrl control service: {}", refusal.reason);
                 resp.ok = 0;
                 resp.error = refusal.error;
+                resp.set_reason(&refusal.reason);
                 None
             }
         };
@@ -393,6 +480,7 @@ fn serve(
             if !to_loop.push(ToLoopSlot::new(m)) {
                 resp.ok = 0;
                 resp.error = 5;
+                resp.set_reason("the loop's request queue is full; retry");
             } else if loads_script {
                 // the loop has a script from its next poll on
                 last.available[Mode::Script.code() as usize] = true;
@@ -476,7 +564,7 @@ pub fn vet(r: &ControlRequest, have: &Availability) -> Result<Option<ToLoop>, Re
     let path = || &r.path[..(r.path_len as usize).min(r.path.len())];
     match r.kind {
         kind::STATUS => Ok(None),
-        kind::SET_MODE => match mode_from_code(r.mode) {
+        kind::SET_MODE => match Mode::from_code(r.mode) {
             // refused when the mode has nothing to run (from the configuration until the
             // loop's first snapshot, then from the loop)
             Some(m) if !have.modes.get(r.mode as usize).copied().unwrap_or(false) => Err(refuse(
@@ -550,33 +638,4 @@ pub fn request(
         }
     }
     Err(format!("no answer from {name:?} within {timeout:?}"))
-}
-
-impl ControlResponse {
-    /// JSON object.
-    pub fn to_json(&self) -> String {
-        format!(
-            "{{\"ok\":{},\"error\":{},\"mode\":{},\"safe_hold\":{},\"ticks\":{},\"seq\":{},\"sim_time\":{:.6},\"faults\":{},\"tracking_error\":{:.6},\"script_time\":{:.4},\"script_done\":{},\"teach_cycle\":{},\"teach_phase\":{:.6},\"teach_nu\":{:.4},\"play_stage\":\"{}\",\"play_phase\":{:.6},\"play_nu\":{:.4},\"play_nu_scale\":{:.4}}}",
-            self.ok == 1,
-            self.error,
-            self.mode,
-            self.safe_hold == 1,
-            self.ticks,
-            self.seq,
-            self.sim_time,
-            self.faults,
-            self.tracking_error,
-            self.script_time,
-            self.script_done == 1,
-            self.teach_cycle,
-            self.teach_phase,
-            self.teach_nu,
-            ["none", "move", "settle", "skill", "done"]
-                .get(self.play_stage as usize)
-                .unwrap_or(&"none"),
-            self.play_phase,
-            self.play_nu,
-            self.play_nu_scale
-        )
-    }
 }

@@ -87,7 +87,7 @@ pub trait Player {
 }
 
 /// The robot model the controller uses when the configuration names none.
-pub const DEFAULT_URDF: &str = include_str!("../../../../models/bimanual_lwr4.urdf");
+pub use pbd_learn::embedded::DEFAULT_URDF;
 
 /// Joint names in wire order.
 pub const WIRE_JOINTS: [&str; N_JOINTS] = [
