@@ -8,12 +8,13 @@ export PATH := $(VENV)/bin:$(PATH)
 # One cargo profile (release) for tests, benches and the wheel: nothing is built twice.
 CARGO_PROFILE := --release
 
-.PHONY: demo test bench wheel venv develop rust-test py-test lint clean fuzz fuzz-smoke
+.PHONY: demo test bench wheel wheel-check venv develop rust-test py-test lint clean fuzz fuzz-smoke
 
-$(VENV)/.installed: requirements.txt
+$(VENV)/.installed: requirements.txt sim/pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -r requirements.txt
+	$(PY) -m pip install --quiet --no-deps -e sim
 	touch $@
 
 $(VENV)/.installed-bench: $(VENV)/.installed requirements-bench.txt
@@ -49,7 +50,15 @@ rust-test: venv
 py-test: develop
 	$(PY) -m pytest -q tests sim
 
-test: lint rust-test py-test fuzz-smoke
+test: lint rust-test py-test wheel-check fuzz-smoke
+
+# The wheel as a user gets it: built, installed with plain pip into a fresh venv outside the
+# repository, and the README's Python snippets run there (nothing may need the source tree).
+WHEEL_VENV := $(or $(TMPDIR),/tmp)/pbd-wheel-check
+wheel-check: wheel
+	rm -rf $(WHEEL_VENV) && python3 -m venv $(WHEEL_VENV)
+	$(WHEEL_VENV)/bin/python -m pip install --quiet --force-reinstall dist/pbd_bimanual-*.whl
+	cd $(WHEEL_VENV) && env -u VIRTUAL_ENV -u PYTHONPATH $(WHEEL_VENV)/bin/python $(CURDIR)/tests/snippets.py $(CURDIR)/README.md
 
 # Fuzzing (cargo-fuzz on the nightly toolchain, installed into .tools): every file format and the
 # control-service request, fuzz/fuzz_targets/. New inputs go to out/fuzz/<target>; the seeds in
@@ -81,7 +90,8 @@ bench: develop $(VENV)/.installed-bench
 	for script in bench/*.py; do $(PY) $$script || exit 1; done
 
 wheel: venv
-	maturin build $(CARGO_PROFILE) -m crates/py/Cargo.toml --out dist
+	rm -rf dist
+	maturin build --quiet $(CARGO_PROFILE) -m crates/py/Cargo.toml --out dist
 
 clean:
 	cargo clean

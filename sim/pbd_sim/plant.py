@@ -65,7 +65,29 @@ from .scene import FIXTURE, FIXTURE_JOINT, FIXTURE_STIFFNESS_SOFT, TUBE_A, TUBE_
 from .wire import GRIPPER_CLOSED, GRIPPER_OPEN, JOINT_NAMES, LAYOUT_VERSION, N_JOINTS, PlantCommand, PlantState
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-DEFAULT_URDF = os.path.join(REPO_ROOT, "models", "bimanual_lwr4.urdf")
+
+
+def _default_urdf() -> str:
+    """The repository's ``models/bimanual_lwr4.urdf``; installed without the repository, the
+    copy embedded in the ``pbd`` wheel (``pbd.dualarm.DEFAULT_URDF``), written once to the
+    user's cache for MuJoCo to read."""
+    path = os.path.join(REPO_ROOT, "models", "bimanual_lwr4.urdf")
+    if os.path.exists(path):
+        return path
+    from pbd import dualarm
+
+    cache = os.path.join(os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "pbd")
+    os.makedirs(cache, exist_ok=True)
+    path = os.path.join(cache, "bimanual_lwr4.urdf")
+    if not os.path.exists(path) or open(path).read() != dualarm.DEFAULT_URDF:
+        tmp = f"{path}.{os.getpid()}"
+        with open(tmp, "w") as f:
+            f.write(dualarm.DEFAULT_URDF)
+        os.replace(tmp, path)
+    return path
+
+
+DEFAULT_URDF = _default_urdf()
 
 ARMS = ("left", "right")
 _HEADER = struct.Struct("=4Qd")  #: PlantState.seq .. sim_time (see wire.py)

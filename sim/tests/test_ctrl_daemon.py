@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import pathlib
 import signal
 import subprocess
 import sys
@@ -225,19 +226,19 @@ def test_control_service(pbd_ctrl, prefix, tmp_path):
             time.sleep(0.05)  # the service is up
         for m in ("script", "dmp", "teach", "play"):
             rc, st, err = ctl(pbd_ctrl, prefix, "mode", m)
-            assert rc != 0 and st is not None and not st["ok"] and st["error"] == 6, (m, st, err)
+            assert rc != 0 and st is not None and not st["ok"] and st["error"] == "not-available" and "nothing to run" in st["reason"], (m, st, err)
         plant = FakePlant(prefix)
         for _ in range(100):
             plant.tick()
         rc, st, _ = ctl(pbd_ctrl, prefix, "mode", "dmp")
-        assert rc != 0 and st["error"] == 6
+        assert rc != 0 and st["error"] == "not-available" and st["error_code"] == 6
         rc, st, err = ctl(pbd_ctrl, prefix, "status")
-        assert rc == 0 and st["ok"] and st["mode"] == 5 and st["ticks"] >= 64, err
+        assert rc == 0 and st["ok"] and st["mode"] == "cartesian" and st["mode_code"] == 5 and st["ticks"] >= 64, err
         assert ctl(pbd_ctrl, prefix, "load", str(ref))[0] == 0
         rc, st, _ = ctl(pbd_ctrl, prefix, "load", str(bad))
-        assert rc != 0 and st["error"] == 4
+        assert rc != 0 and st["error"] == "bad-file" and str(bad) in st["reason"], st
         rc, st, _ = ctl(pbd_ctrl, prefix, "load", "/dev/zero")  # read up to 64 MiB, refused
-        assert rc != 0 and st["error"] == 4
+        assert rc != 0 and st["error"] == "bad-file"
         rc, _, err = ctl(pbd_ctrl, prefix, "mode", "fly")
         assert rc == 2 and "unknown mode" in err
         rc, st, _ = ctl(pbd_ctrl, prefix, "mode", "script")
@@ -245,7 +246,7 @@ def test_control_service(pbd_ctrl, prefix, tmp_path):
         for _ in range(300):
             plant.tick()
         rc, st, _ = ctl(pbd_ctrl, prefix, "status")
-        assert st["mode"] == 3 and st["script_done"]
+        assert st["mode"] == "script" and st["script_done"]
         assert ctl(pbd_ctrl, prefix, "gripper", "open", "close")[0] == 0
         for _ in range(100):
             plant.tick()
@@ -295,9 +296,31 @@ def test_bad_config_is_a_typed_error(pbd_ctrl, tmp_path):
     cfg = tmp_path / "bad.toml"
     cfg.write_text("[gains]\nk_pos = 'stiff'\n")
     p = subprocess.run([pbd_ctrl, "run", "--config", str(cfg)], cwd=REPO, capture_output=True, text=True, timeout=30)
-    assert p.returncode == 2 and "k_pos" in p.stderr and "panicked" not in p.stderr
+    assert p.returncode == 1 and "k_pos" in p.stderr and "panicked" not in p.stderr  # a failure
+    assert len(p.stderr.strip().splitlines()) == 1, p.stderr  # one line naming what and where
     p = subprocess.run([pbd_ctrl, "run", "--mode", "fly"], cwd=REPO, capture_output=True, text=True, timeout=30)
-    assert p.returncode == 2 and "unknown mode" in p.stderr
+    assert p.returncode == 2 and "unknown mode" in p.stderr  # a usage error
+
+
+def test_cli_help_version_and_unknown_options(pbd_ctrl):
+    """--help and --version exit 0 on stdout for the binary and every subcommand; unknown
+    options and missing values are usage errors (exit 2)."""
+    pbd_learn = str(pathlib.Path(pbd_ctrl).with_name("pbd-learn"))
+    for exe, subs in ((pbd_ctrl, ["run", "ctl", "wire-layout", "echo-hold", "completions"]),
+                      (pbd_learn, ["observe", "generate", "evaluate", "demo", "completions"])):
+        for args in (["--help"], ["--version"], *[[s, "--help"] for s in subs]):
+            p = subprocess.run([exe, *args], capture_output=True, text=True, timeout=30)
+            assert p.returncode == 0 and p.stdout.strip() and not p.stderr, (exe, args, p.stderr)
+        for args in (["--frobnicate"], [subs[0], "--frobnicate", "3"], ["completions", "tcsh"]):
+            p = subprocess.run([exe, *args], capture_output=True, text=True, timeout=30)
+            assert p.returncode == 2 and "error" in p.stderr, (exe, args, p.returncode, p.stderr)
+        p = subprocess.run([exe, "completions", "bash"], capture_output=True, text=True, timeout=30)
+        assert p.returncode == 0 and "complete" in p.stdout
+    p = subprocess.run([pbd_learn, "observe", "data/demos"], cwd=REPO, capture_output=True, text=True, timeout=30)
+    assert p.returncode == 2 and "--output" in p.stderr  # -o is required, no ./skill.json behind the user's back
+    p = subprocess.run([pbd_learn, "observe", "data/demos", "-o", "/tmp/x.json", "--qiet"], cwd=REPO,
+                       capture_output=True, text=True, timeout=30)
+    assert p.returncode == 2 and "--quiet" in p.stderr  # a typo is refused, with the suggestion
 
 
 def test_a_plant_that_exits_at_once_is_noticed_at_once(pbd_ctrl, prefix, tmp_path):

@@ -138,14 +138,14 @@ def test_teach_session_turns_blends_and_saves(pbd_ctrl, prefix, tmp_path, lfo_sk
     refused = None
     deadline = time.monotonic() + 60
     while refused is None and time.monotonic() < deadline and run.poll() is None:
-        if ctl(pbd_ctrl, prefix, "status")[1].get("mode") == 7:  # the loop runs in teach mode
+        if ctl(pbd_ctrl, prefix, "status")[1].get("mode") == "teach":  # the loop runs in teach mode
             refused = ctl(pbd_ctrl, prefix, "save-skill", "/proc/no-such-dir/x.json")
             no_dmp = ctl(pbd_ctrl, prefix, "mode", "dmp")  # nothing to play: refused, teach goes on
         time.sleep(0.05)
     out, err = run.communicate(timeout=240)
     assert refused is not None, err
-    assert refused[0] == 1 and not refused[1]["ok"] and refused[1]["error"] == 4
-    assert no_dmp[0] == 1 and not no_dmp[1]["ok"] and no_dmp[1]["error"] == 6 and no_dmp[1]["mode"] == 7
+    assert refused[0] == 1 and not refused[1]["ok"] and refused[1]["error"] == "bad-file" and "/proc/no-such-dir" in refused[1]["reason"]
+    assert no_dmp[0] == 1 and not no_dmp[1]["ok"] and no_dmp[1]["error"] == "not-available" and no_dmp[1]["mode"] == "teach"
     s = json.loads(next(x for x in out.splitlines() if x.startswith('{"pbd_ctrl"')))["pbd_ctrl"]
     teach = s["teach"]
     print("teach summary", teach)
