@@ -29,11 +29,11 @@ def _newest_source_mtime() -> float:
 
 @pytest.fixture(scope="session")
 def pbd_ctrl() -> str:
-    """Path of the release `pbd-ctrl` binary; runs `cargo build --release -p pbd-rt-ctrl` when
+    """Path of the release `pbd-ctrl` binary; runs `cargo build --release -p pbd-rt-ctrl -p pbd-learn` when
     the binary is missing or older than the sources of any workspace crate."""
     path = _binary_path()
     if not os.path.exists(path) or os.path.getmtime(path) < _newest_source_mtime():
-        subprocess.run(["cargo", "build", "--release", "-p", "pbd-rt-ctrl"], cwd=REPO, check=True)
+        subprocess.run(["cargo", "build", "--release", "-p", "pbd-rt-ctrl", "-p", "pbd-learn"], cwd=REPO, check=True)
     assert os.path.exists(path), path
     return path
 

@@ -27,19 +27,6 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
     true
 }
 
-/// Solves `L L^T x = b` in place for one column `b` (slice of length n) given the factor.
-pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
-    forward_substitution(l, b);
-    let n = l.nrows();
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..n {
-            s -= l[(k, i)] * b[k];
-        }
-        b[i] = s / l[(i, i)];
-    }
-}
-
 /// Solves `L x = b` in place (forward substitution with the factor's lower triangle).
 pub fn forward_substitution(l: &DMatrix<f64>, b: &mut [f64]) {
     let n = l.nrows();

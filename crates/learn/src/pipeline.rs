@@ -148,7 +148,9 @@ impl LearnSettings {
         }
     }
 
-    /// Checks every field.
+    /// Range checks of the sizes, rates and weights a user sets (`rate`, `n_basis`, `dtw_band`,
+    /// `smoothing`, `pause_threshold`, the hand-point weights, `hampel_sigmas`); the pipeline's
+    /// internal tuning constants keep their defaults' meaning.
     pub fn validate(&self) -> Result<(), LearnError> {
         let bad = |name, value: f64, why| Err(LearnError::BadSetting { name, value, why });
         if !(self.rate.is_finite() && (MIN_RATE..=MAX_RATE).contains(&self.rate)) {

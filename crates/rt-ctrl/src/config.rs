@@ -421,7 +421,8 @@ pub struct Segment {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DmpConfig {
-    /// `BimanualDmp` JSON (pbd-dmp's format; `pbd.dmp.BimanualDmp.save` writes it).
+    /// A skill file (`pbd-learn`'s, its DMP and joint path are played) or a bare `BimanualDmp`
+    /// JSON (pbd-dmp's format; `pbd.dmp.BimanualDmp.save` writes it); "" = none.
     pub path: String,
     /// Speed scale `nu` (eq. 16-18; negative plays backwards).
     pub nu: f64,

@@ -481,7 +481,7 @@ pub fn run_loop(
                     if let Some(s) = child.as_deref_mut().and_then(|c| c.try_exit()) {
                         eprintln!("pbd-ctrl: the plant exited before its first state ({s})");
                         lp.events
-                            .push_kind(EventKind::PlantLost, s.code().unwrap_or(-1) as f64);
+                            .push(EventKind::PlantLost, s.code().unwrap_or(-1) as f64);
                         lp.flush_events();
                         ended_by = "plant-exited-at-start";
                         break;
@@ -507,7 +507,7 @@ pub fn run_loop(
                             break;
                         }
                         lp.events
-                            .push_kind(EventKind::PlantLost, s.code().unwrap_or(-1) as f64);
+                            .push(EventKind::PlantLost, s.code().unwrap_or(-1) as f64);
                         ctrl.plant_silent(cfg.watchdog.timeout_ticks, &mut lp.events);
                         lp.flush_events();
                         ended_by = "plant-lost";
@@ -541,7 +541,7 @@ pub fn run_loop(
                 break;
             }
             Err(PlantError::LayoutVersion { got, .. }) => {
-                lp.events.push_kind(EventKind::BadState, 300.0 + got as f64);
+                lp.events.push(EventKind::BadState, 300.0 + got as f64);
                 lp.flush_events();
                 continue;
             }
@@ -646,7 +646,6 @@ pub fn run_loop(
             }
         }
     }
-    let _ = status;
     let wall_s = t_start.elapsed().as_secs_f64();
     // teach mode: the refined skill is written on stop (off the loop, which has ended)
     let teach = ctrl.teach_status().map(|st| {
@@ -654,19 +653,19 @@ pub fn run_loop(
         let shown = path.as_ref().map(|p| p.display().to_string());
         let saved = ctrl.finish_teach(path).and_then(|r| match (r, shown) {
             (Ok(cycles), Some(p)) => {
-                lp.events.push_kind(EventKind::SkillSaved, cycles as f64);
+                lp.events.push(EventKind::SkillSaved, cycles as f64);
                 Some(Ok(p))
             }
             (Err(e), _) => {
                 eprintln!("pbd-ctrl run: teach: {e}");
-                lp.events.push_kind(EventKind::SaveFailed, 0.0);
+                lp.events.push(EventKind::SaveFailed, 0.0);
                 Some(Err(e))
             }
             (Ok(_), None) => None,
         });
         (st, saved)
     });
-    lp.events.push_kind(EventKind::Stopped, ticks as f64);
+    lp.events.push(EventKind::Stopped, ticks as f64);
     lp.flush_events();
     let plant_exit = match child {
         Some(c) => c.terminate().and_then(|s| s.code()),
@@ -705,7 +704,7 @@ pub fn run_loop(
 
 impl Events {
     fn push_started(&mut self) {
-        self.push_kind(EventKind::Started, 0.0);
+        self.push(EventKind::Started, 0.0);
     }
 }
 

@@ -237,7 +237,7 @@ impl EventKind {
             Self::CommandFault => {
                 "the active mode commanded a non-finite torque or its law rejected its input (value = joint index, 400: rejected): safe hold until a mode is set"
             }
-            Self::TorqueSaturated => "torque saturated at the effort limit (value = joint index)",
+            Self::TorqueSaturated => "torque saturated at the effort limit (value = number of joints saturated)",
             Self::Stopped => "controller stopped",
             Self::TeachTurn => "teach: direction changed, the stretch is blended (value = cycle)",
             Self::DmpHandover => {

@@ -22,6 +22,11 @@ use crate::controller::{Controller, Events, ScriptBuffers};
 use crate::daemon::{Commands, LoopStatus};
 use crate::logger::{ring, EventKind, RingConsumer, RingProducer};
 
+/// Slots of the rings between the service thread and the loop. Every message the loop takes goes
+/// back through the garbage ring, and the service keeps at most this many in flight, so that
+/// ring never fills (nothing is freed on the loop, nothing leaks).
+const RING_CAPACITY: usize = 64;
+
 /// Service suffix: `P/control`.
 pub const CONTROL_SERVICE: &str = "control";
 
@@ -216,12 +221,32 @@ impl ControlResponse {
 
 /// A checked command on its way to the loop ([`vet`]).
 pub enum ToLoop {
+    /// See [`kind::SET_MODE`].
     SetMode(Mode),
+    /// See [`kind::GRIPPER`].
     Gripper([u64; 2]),
+    /// See [`kind::LOAD_SCRIPT`]: the parsed script's buffers.
     Script(Box<ScriptBuffers>),
+    /// See [`kind::SAVE_SKILL`].
     SaveSkill(Option<Box<std::path::PathBuf>>),
+    /// See [`kind::NU_SCALE`].
     NuScale(f64),
+    /// See [`kind::STOP`].
     Stop,
+}
+
+impl ToLoop {
+    /// The request kind it came from (the `ServiceRequest` event's value).
+    pub fn kind(&self) -> u64 {
+        match self {
+            ToLoop::SetMode(_) => kind::SET_MODE,
+            ToLoop::Gripper(_) => kind::GRIPPER,
+            ToLoop::Script(_) => kind::LOAD_SCRIPT,
+            ToLoop::SaveSkill(_) => kind::SAVE_SKILL,
+            ToLoop::NuScale(_) => kind::NU_SCALE,
+            ToLoop::Stop => kind::STOP,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Default)]
@@ -266,9 +291,9 @@ impl ToLoopSlot {
 impl ServiceCommands {
     /// Starts the service thread for `prefix/control`.
     pub fn start(prefix: &str, base: &Config) -> Result<ServiceCommands, String> {
-        let (to_loop_p, to_loop_c) = ring::<ToLoopSlot>(64);
-        let (snap_p, snap_c) = ring::<Snapshot>(64);
-        let (garbage_p, garbage_c) = ring::<ToLoopSlot>(64);
+        let (to_loop_p, to_loop_c) = ring::<ToLoopSlot>(RING_CAPACITY);
+        let (snap_p, snap_c) = ring::<Snapshot>(RING_CAPACITY);
+        let (garbage_p, garbage_c) = ring::<ToLoopSlot>(RING_CAPACITY);
         let stop = Arc::new(AtomicBool::new(false));
         let name = format!("{}/{CONTROL_SERVICE}", prefix.trim_end_matches('/'));
         let (ready_tx, ready_rx) = std::sync::mpsc::channel::<Result<(), String>>();
@@ -321,12 +346,12 @@ impl Commands for ServiceCommands {
         while let Some(slot) = self.to_loop.pop() {
             // SAFETY: each slot is popped once.
             let mut msg = unsafe { slot.take() };
-            events.push_kind(EventKind::ServiceRequest, 0.0);
+            events.push(EventKind::ServiceRequest, msg.kind() as f64);
             match &mut *msg {
                 ToLoop::SetMode(m) => {
                     ctrl.set_mode(*m, events);
                 }
-                ToLoop::Gripper(g) => ctrl.set_gripper(*g),
+                ToLoop::Gripper(g) => ctrl.set_gripper(*g, events),
                 ToLoop::Script(bufs) => ctrl.swap_script(bufs),
                 ToLoop::SaveSkill(path) => {
                     if let Some(p) = path.take() {
@@ -341,11 +366,12 @@ impl Commands for ServiceCommands {
                 ToLoop::Stop => stop = true,
             }
             // hand the message (and the replaced script buffers) back to be freed off the loop
-            let back = ToLoopSlot(Box::into_raw(msg));
-            if !self.garbage.push(back) {
-                // SAFETY: not pushed, so still ours; leaking beats freeing on the loop
-                let _ = back;
-            }
+            // never full: the service keeps at most RING_CAPACITY messages in flight (`serve`)
+            let pushed = self.garbage.push(ToLoopSlot(Box::into_raw(msg)));
+            debug_assert!(
+                pushed,
+                "garbage ring full although in-flight messages are bounded"
+            );
         }
         let (t, _, done) = ctrl.script_progress();
         self.from_loop.push(Snapshot {
@@ -441,6 +467,8 @@ fn serve(
         }),
         ..Snapshot::default()
     };
+    // messages pushed to the loop and not yet handed back (bounds the garbage ring's use)
+    let mut in_flight = 0usize;
     while !stop.load(Ordering::Acquire) {
         while let Some(s) = snaps.pop() {
             last = s;
@@ -448,6 +476,7 @@ fn serve(
         while let Some(g) = garbage.pop() {
             // SAFETY: handed back by the loop, taken once.
             drop(unsafe { g.take() });
+            in_flight -= 1;
         }
         let req = match server.receive() {
             Ok(Some(r)) => r,
@@ -477,11 +506,14 @@ fn serve(
         };
         if let Some(m) = msg {
             let loads_script = matches!(m, ToLoop::Script(_));
-            if !to_loop.push(ToLoopSlot::new(m)) {
+            if in_flight >= RING_CAPACITY || !to_loop.push(ToLoopSlot::new(m)) {
                 resp.ok = 0;
                 resp.error = 5;
                 resp.set_reason("the loop's request queue is full; retry");
-            } else if loads_script {
+            } else {
+                in_flight += 1;
+            }
+            if resp.ok == 1 && loads_script {
                 // the loop has a script from its next poll on
                 last.available[Mode::Script.code() as usize] = true;
             }

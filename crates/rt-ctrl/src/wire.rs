@@ -50,7 +50,8 @@ pub mod mode {
     pub const HOLD: u64 = 1;
     /// Kinesthetic teaching / refinement.
     pub const TEACH: u64 = 2;
-    /// Playback of a learned skill.
+    /// A task under the Cartesian law: modes joint, cartesian, script, dmp and play (the
+    /// reference channel's `mode` says which).
     pub const PLAY: u64 = 3;
     /// Plumbing test peer (`pbd-ctrl echo-hold`).
     pub const ECHO: u64 = 100;

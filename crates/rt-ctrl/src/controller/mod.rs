@@ -147,10 +147,7 @@ pub struct Events {
 
 impl Events {
     /// Adds an event (dropped beyond 8 per tick).
-    pub fn push_kind(&mut self, kind: EventKind, value: f64) {
-        self.push(kind, value)
-    }
-    fn push(&mut self, kind: EventKind, value: f64) {
+    pub fn push(&mut self, kind: EventKind, value: f64) {
         if self.len < self.items.len() {
             self.items[self.len] = (kind as u64, value);
             self.len += 1;
@@ -474,8 +471,12 @@ impl Controller {
         }
     }
 
-    /// Sets the gripper commands.
-    pub fn set_gripper(&mut self, g: [u64; 2]) {
+    /// Sets the gripper commands; a change is event `GripperChanged` (value = left + 2 right,
+    /// 1 = closed).
+    pub fn set_gripper(&mut self, g: [u64; 2], events: &mut Events) {
+        if g != self.robot.gripper_cmd {
+            events.push(EventKind::GripperChanged, (g[0] + 2 * g[1]) as f64);
+        }
         self.robot.gripper_cmd = g;
     }
 
@@ -660,6 +661,7 @@ impl Controller {
             cmd.mode = match self.mode {
                 Mode::Zero => mode::ZERO_TORQUE,
                 Mode::Hold => mode::HOLD,
+                Mode::Teach => mode::TEACH,
                 _ => mode::PLAY,
             };
             self.robot.load_state(&st.q, &st.qdot);

@@ -409,7 +409,7 @@ impl Player for Play {
                     self.set_stage(Stage::Skill);
                     self.first = true;
                     self.status.skill_start = st.sim_time;
-                    events.push_kind(EventKind::PlayStarted, self.status.move_s);
+                    events.push(EventKind::PlayStarted, self.status.move_s);
                 }
                 reference.phase = 1.0;
                 ok
@@ -437,7 +437,7 @@ impl Player for Play {
                 {
                     self.set_stage(Stage::Done);
                     self.status.skill_end = st.sim_time;
-                    events.push_kind(
+                    events.push(
                         EventKind::PlayFinished,
                         st.sim_time - self.status.skill_start,
                     );
