@@ -135,3 +135,14 @@ def test_mj_step1_changes_nothing_in_the_published_state():
         assert bytes(p.fill_state(PlantState())) == before
         p.apply(p.gravity_torques(), (1, 1))
         p.step2()
+
+
+def test_the_documented_operator_profile_loads():
+    """examples/operator_push.json (sim/README.md) is a valid --operator profile."""
+    import json
+    import pathlib
+
+    path = pathlib.Path(__file__).resolve().parents[2] / "examples" / "operator_push.json"
+    prof = OperatorProfile.from_json(json.loads(path.read_text()))
+    w = prof.wrenches(1.2)
+    assert w["left"][0] > 0 and w["right"][1] < 0

@@ -29,7 +29,8 @@ use std::time::Instant;
 #[command(
     name = "pbd-learn",
     version,
-    about = "Learning from observation: demonstrations -> skill file"
+    about = "Learning from observation: demonstrations -> skill file",
+    args_override_self = true
 )]
 struct Cli {
     #[command(subcommand)]
@@ -37,6 +38,7 @@ struct Cli {
 }
 
 #[derive(Args)]
+#[command(args_override_self = true)]
 struct LearnArgs {
     /// Robot description (default: the embedded models/bimanual_lwr4.urdf).
     #[arg(long, value_name = "FILE")]
@@ -52,6 +54,7 @@ struct LearnArgs {
 #[derive(Subcommand)]
 enum Command {
     /// Learn a skill from demonstration files (section II of the paper).
+    #[command(args_override_self = true)]
     Observe {
         /// Demonstration files or directories of `*.demo` files.
         #[arg(required = true, value_name = "DEMOS")]
@@ -63,6 +66,7 @@ enum Command {
         learn: LearnArgs,
     },
     /// Generate synthetic demonstrations with their ground truth (truth.json).
+    #[command(args_override_self = true)]
     Generate {
         /// The directory to write.
         #[arg(short, long, value_name = "DIR")]
@@ -75,6 +79,7 @@ enum Command {
         n_demos: Option<u64>,
     },
     /// Score a skill file against a demo set's ground truth.
+    #[command(args_override_self = true)]
     Evaluate {
         /// The skill file.
         skill: PathBuf,
@@ -83,6 +88,7 @@ enum Command {
         truth: PathBuf,
     },
     /// Learn from the embedded demonstrations (or --demos) and score the skill.
+    #[command(args_override_self = true)]
     Demo {
         /// A demo set directory with its truth.json (default: the embedded set).
         #[arg(long, value_name = "DIR")]

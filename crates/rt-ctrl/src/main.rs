@@ -33,7 +33,8 @@ use pbd_rt_ctrl::service::{kind, request, ControlRequest};
 #[command(
     name = "pbd-ctrl",
     version,
-    about = "The 2 kHz bi-manual controller daemon and its tools"
+    about = "The 2 kHz bi-manual controller daemon and its tools",
+    args_override_self = true
 )]
 struct Cli {
     #[command(subcommand)]
@@ -79,6 +80,7 @@ fn finite(s: &str) -> Result<f64, String> {
 }
 
 #[derive(Args)]
+#[command(args_override_self = true)]
 struct RunArgs {
     /// Scenario file (TOML; every key optional, see examples/scenario.toml).
     #[arg(long, value_name = "FILE")]
@@ -113,6 +115,7 @@ struct RunArgs {
 }
 
 #[derive(Args)]
+#[command(args_override_self = true)]
 struct CtlArgs {
     /// The daemon's service prefix (its `[plant] prefix`), before the request.
     #[arg(long)]
@@ -167,6 +170,7 @@ enum Request {
 }
 
 #[derive(Args)]
+#[command(args_override_self = true)]
 struct EchoArgs {
     /// iceoryx2 service prefix.
     #[arg(long, default_value = "pbd")]
