@@ -12,92 +12,61 @@
 //! a lockstep run with the same inputs writes the same messages.
 
 use crate::wire::{command_layout, field, state_layout, PlantCommand, PlantState, StructLayout};
-use std::cell::UnsafeCell;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
-use std::mem::MaybeUninit;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-/// A bounded single-producer single-consumer queue of `Copy` values, allocated once.
-struct Ring<T> {
-    slots: Box<[UnsafeCell<MaybeUninit<T>>]>,
-    /// Next slot to write (only the producer stores it).
-    head: AtomicUsize,
-    /// Next slot to read (only the consumer stores it).
-    tail: AtomicUsize,
-    dropped: AtomicU64,
+/// The writing end of a bounded single-producer single-consumer queue (an `rtrb` ring,
+/// allocated once) that counts the values it had to drop because the ring was full.
+pub struct RingProducer<T> {
+    inner: rtrb::Producer<T>,
+    dropped: Arc<AtomicU64>,
 }
 
-// SAFETY: a slot is written only by the single producer before it publishes `head`, and read
-// only by the single consumer after it observed that `head` (acquire/release pairs below).
-unsafe impl<T: Copy + Send> Sync for Ring<T> {}
-
-/// The writing end of a [`Ring`] (one per ring, on the real-time thread).
-pub struct RingProducer<T: Copy> {
-    ring: Arc<Ring<T>>,
+/// The reading end of a [`RingProducer`]'s queue.
+pub struct RingConsumer<T> {
+    inner: rtrb::Consumer<T>,
+    dropped: Arc<AtomicU64>,
 }
 
-/// The reading end of a [`Ring`].
-pub struct RingConsumer<T: Copy> {
-    ring: Arc<Ring<T>>,
+/// A ring holding up to `capacity` values (at least 1).
+pub fn ring<T>(capacity: usize) -> (RingProducer<T>, RingConsumer<T>) {
+    let (p, c) = rtrb::RingBuffer::new(capacity.max(1));
+    let dropped = Arc::new(AtomicU64::new(0));
+    (
+        RingProducer {
+            inner: p,
+            dropped: dropped.clone(),
+        },
+        RingConsumer { inner: c, dropped },
+    )
 }
 
-/// A ring holding up to `capacity` values.
-pub fn ring<T: Copy + Send>(capacity: usize) -> (RingProducer<T>, RingConsumer<T>) {
-    let slots = (0..capacity.max(1))
-        .map(|_| UnsafeCell::new(MaybeUninit::uninit()))
-        .collect();
-    let ring = Arc::new(Ring {
-        slots,
-        head: AtomicUsize::new(0),
-        tail: AtomicUsize::new(0),
-        dropped: AtomicU64::new(0),
-    });
-    (RingProducer { ring: ring.clone() }, RingConsumer { ring })
-}
-
-impl<T: Copy + Send> RingProducer<T> {
-    /// Appends `value`; when the ring is full the value is dropped, counted, and `false`
-    /// returned. Wait-free and allocation-free.
-    pub fn push(&mut self, value: T) -> bool {
-        let r = &*self.ring;
-        let head = r.head.load(Ordering::Relaxed);
-        let tail = r.tail.load(Ordering::Acquire);
-        if head - tail == r.slots.len() {
-            r.dropped.fetch_add(1, Ordering::Relaxed);
-            return false;
-        }
-        // SAFETY: slot `head` is not readable by the consumer until `head + 1` is published.
-        unsafe { (*r.slots[head % r.slots.len()].get()).write(value) };
-        r.head.store(head + 1, Ordering::Release);
-        true
+impl<T> RingProducer<T> {
+    /// Appends `value`; when the ring is full it is counted as dropped and handed back (so the
+    /// caller decides where it is freed). Wait-free and allocation-free.
+    pub fn push(&mut self, value: T) -> Result<(), T> {
+        self.inner.push(value).map_err(|rtrb::PushError::Full(v)| {
+            self.dropped.fetch_add(1, Ordering::Relaxed);
+            v
+        })
     }
 }
 
-impl<T: Copy + Send> RingConsumer<T> {
+impl<T> RingConsumer<T> {
     /// Takes the oldest value, if any.
     pub fn pop(&mut self) -> Option<T> {
-        let r = &*self.ring;
-        let tail = r.tail.load(Ordering::Relaxed);
-        let head = r.head.load(Ordering::Acquire);
-        if tail == head {
-            return None;
-        }
-        // SAFETY: the producer published slot `tail` (head > tail) and will not overwrite it
-        // until `tail + 1` is stored below.
-        let value = unsafe { (*r.slots[tail % r.slots.len()].get()).assume_init() };
-        r.tail.store(tail + 1, Ordering::Release);
-        Some(value)
+        self.inner.pop().ok()
     }
 
     /// How many values the producer had to drop because the ring was full.
     pub fn dropped(&self) -> u64 {
-        self.ring.dropped.load(Ordering::Relaxed)
+        self.dropped.load(Ordering::Relaxed)
     }
 }
 
@@ -110,6 +79,7 @@ impl<T: Copy + Send> RingConsumer<T> {
 pub struct ReferenceSample {
     pub seq: u64,
     pub sim_time: f64,
+    /// A [`crate::config::Mode::code`], or [`crate::config::Mode::SAFE_HOLD_CODE`].
     pub mode: u64,
     pub phase: f64,
     pub nu: f64,
@@ -230,7 +200,7 @@ impl EventKind {
             Self::WrongSequence => {
                 "state with an unexpected sequence number (value = received seq)"
             }
-            Self::BadState => "state with NaN/inf or out-of-range values (value = joint index)",
+            Self::BadState => "state with NaN/inf or out-of-range values (value: i position of joint i, 100 + i its velocity, 200 other fields, 300 + v layout version v)",
             Self::SafeHold => "entered safe hold (damping, no task force)",
             Self::Recovered => "healthy plant again, left safe hold",
             Self::PlantLost => "plant lost",
@@ -389,7 +359,8 @@ pub struct LogSink {
 impl LogSink {
     /// Queues a record for the logger thread. Never blocks or allocates.
     pub fn log(&mut self, record: Record) {
-        self.producer.push(record);
+        // a full ring drops the record (counted in the summary)
+        let _ = self.producer.push(record);
     }
 }
 
@@ -608,12 +579,13 @@ mod tests {
     fn ring_keeps_order_and_counts_drops() {
         let (mut p, mut c) = ring::<u64>(4);
         for i in 0..6 {
-            p.push(i);
+            let _ = p.push(i);
         }
         assert_eq!(c.dropped(), 2);
+        assert_eq!(p.push(7), Err(7), "a full ring hands the value back");
         let got: Vec<u64> = std::iter::from_fn(|| c.pop()).collect();
         assert_eq!(got, vec![0, 1, 2, 3]);
-        assert!(p.push(9));
+        assert_eq!(p.push(9), Ok(()));
         assert_eq!(c.pop(), Some(9));
     }
 

@@ -264,36 +264,19 @@ struct Snapshot {
 
 /// The loop's side of the service (implements [`Commands`]).
 pub struct ServiceCommands {
-    to_loop: RingConsumer<ToLoopSlot>,
+    to_loop: RingConsumer<Box<ToLoop>>,
     from_loop: RingProducer<Snapshot>,
-    garbage: RingProducer<ToLoopSlot>,
+    garbage: RingProducer<Box<ToLoop>>,
     stop: Arc<AtomicBool>,
     thread: Option<JoinHandle<()>>,
-}
-
-/// A ring slot: `Option<Box<..>>` is one pointer, `Copy` through a raw pointer.
-#[derive(Clone, Copy)]
-struct ToLoopSlot(*mut ToLoop);
-// SAFETY: the pointer is owned by exactly one side at a time (moved through the ring).
-unsafe impl Send for ToLoopSlot {}
-
-impl ToLoopSlot {
-    fn new(m: ToLoop) -> Self {
-        ToLoopSlot(Box::into_raw(Box::new(m)))
-    }
-    /// SAFETY: each slot is taken exactly once.
-    unsafe fn take(self) -> Box<ToLoop> {
-        // SAFETY: created by Box::into_raw in `new`, taken once.
-        unsafe { Box::from_raw(self.0) }
-    }
 }
 
 impl ServiceCommands {
     /// Starts the service thread for `prefix/control`.
     pub fn start(prefix: &str, base: &Config) -> Result<ServiceCommands, String> {
-        let (to_loop_p, to_loop_c) = ring::<ToLoopSlot>(RING_CAPACITY);
+        let (to_loop_p, to_loop_c) = ring::<Box<ToLoop>>(RING_CAPACITY);
         let (snap_p, snap_c) = ring::<Snapshot>(RING_CAPACITY);
-        let (garbage_p, garbage_c) = ring::<ToLoopSlot>(RING_CAPACITY);
+        let (garbage_p, garbage_c) = ring::<Box<ToLoop>>(RING_CAPACITY);
         let stop = Arc::new(AtomicBool::new(false));
         let name = format!("{}/{CONTROL_SERVICE}", prefix.trim_end_matches('/'));
         let (ready_tx, ready_rx) = std::sync::mpsc::channel::<Result<(), String>>();
@@ -333,9 +316,8 @@ impl Drop for ServiceCommands {
             let _ = t.join();
         }
         // anything still queued is freed here (off the loop, which has ended)
-        while let Some(slot) = self.to_loop.pop() {
-            // SAFETY: taken once.
-            drop(unsafe { slot.take() });
+        while let Some(msg) = self.to_loop.pop() {
+            drop(msg);
         }
     }
 }
@@ -343,9 +325,7 @@ impl Drop for ServiceCommands {
 impl Commands for ServiceCommands {
     fn poll(&mut self, ctrl: &mut Controller, events: &mut Events, status: &LoopStatus) -> bool {
         let mut stop = false;
-        while let Some(slot) = self.to_loop.pop() {
-            // SAFETY: each slot is popped once.
-            let mut msg = unsafe { slot.take() };
+        while let Some(mut msg) = self.to_loop.pop() {
             events.push(EventKind::ServiceRequest, msg.kind() as f64);
             match &mut *msg {
                 ToLoop::SetMode(m) => {
@@ -366,15 +346,15 @@ impl Commands for ServiceCommands {
                 ToLoop::Stop => stop = true,
             }
             // hand the message (and the replaced script buffers) back to be freed off the loop
-            // never full: the service keeps at most RING_CAPACITY messages in flight (`serve`)
-            let pushed = self.garbage.push(ToLoopSlot(Box::into_raw(msg)));
-            debug_assert!(
-                pushed,
-                "garbage ring full although in-flight messages are bounded"
-            );
+            // never full: the service keeps at most RING_CAPACITY messages in flight (`serve`);
+            // if it were, leaking beats freeing on the loop
+            if let Err(msg) = self.garbage.push(msg) {
+                std::mem::forget(msg);
+            }
         }
         let (t, _, done) = ctrl.script_progress();
-        self.from_loop.push(Snapshot {
+        // a full ring drops this snapshot; the service keeps the previous one
+        let _ = self.from_loop.push(Snapshot {
             status: *status,
             mode: ctrl.mode().code(),
             safe_hold: ctrl.in_safe_hold(),
@@ -422,9 +402,9 @@ fn writable_path(bytes: &[u8]) -> Result<std::path::PathBuf, String> {
 fn serve(
     name: &str,
     base: Config,
-    mut to_loop: RingProducer<ToLoopSlot>,
+    mut to_loop: RingProducer<Box<ToLoop>>,
     mut snaps: RingConsumer<Snapshot>,
-    mut garbage: RingConsumer<ToLoopSlot>,
+    mut garbage: RingConsumer<Box<ToLoop>>,
     stop: &AtomicBool,
     ready: std::sync::mpsc::Sender<Result<(), String>>,
 ) {
@@ -474,8 +454,7 @@ fn serve(
             last = s;
         }
         while let Some(g) = garbage.pop() {
-            // SAFETY: handed back by the loop, taken once.
-            drop(unsafe { g.take() });
+            drop(g);
             in_flight -= 1;
         }
         let req = match server.receive() {
@@ -506,7 +485,7 @@ fn serve(
         };
         if let Some(m) = msg {
             let loads_script = matches!(m, ToLoop::Script(_));
-            if in_flight >= RING_CAPACITY || !to_loop.push(ToLoopSlot::new(m)) {
+            if in_flight >= RING_CAPACITY || to_loop.push(Box::new(m)).is_err() {
                 resp.ok = 0;
                 resp.error = 5;
                 resp.set_reason("the loop's request queue is full; retry");
