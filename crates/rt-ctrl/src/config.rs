@@ -117,9 +117,16 @@ impl Mode {
         Mode::Teach,
         Mode::Play,
     ];
+    /// The reference channel's `mode` while the watchdog holds the robot in safe hold (not a
+    /// mode one can switch to; distinct from every [`Mode::code`]).
+    pub const SAFE_HOLD_CODE: u64 = 9;
     /// The mode of a [`Mode::code`].
     pub fn from_code(code: u64) -> Option<Mode> {
         Mode::ALL.into_iter().find(|m| m.code() == code)
+    }
+    /// The modes that track a Cartesian reference whose error the run summary reports.
+    pub fn tracks_a_reference(self) -> bool {
+        matches!(self, Mode::Cartesian | Mode::Script | Mode::Dmp)
     }
     /// Parses a mode name (`hold`, `joint`, ...).
     pub fn parse(s: &str) -> Option<Mode> {
@@ -292,11 +299,8 @@ impl Default for LogConfig {
     }
 }
 
-/// The plant's start posture (`pbd_sim.plant.DEFAULT_Q0`).
-pub const DEFAULT_HOME: [f64; N_JOINTS] = [
-    0.0, -0.762, -0.687, 0.322, 1.701, -0.284, -0.8, -1.879, 0.688, -0.647, -0.329, 1.778, 0.286,
-    -0.764, 1.783,
-];
+/// The plant's start posture (`pbd_sim.plant.DEFAULT_Q0`, compared by a test).
+pub const DEFAULT_HOME: [f64; N_JOINTS] = pbd_learn::config::HOME_Q;
 
 /// Gains.
 #[derive(Debug, Clone, Deserialize)]

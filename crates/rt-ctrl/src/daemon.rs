@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::Instant;
 
-use crate::config::Config;
+use crate::config::{Config, Mode};
 use crate::controller::{Controller, ControllerError, Events};
 use crate::ipc::{IceoryxPlant, IpcSettings, WaitMode};
 use crate::logger::{
@@ -55,13 +55,67 @@ pub enum RunError {
     },
 }
 
+/// Why a run ended (`ended_by` in the run summary, by [`EndReason::name`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EndReason {
+    /// The spawned plant ran its duration and exited.
+    PlantFinished,
+    /// A `stop` request on the control service.
+    StopRequest,
+    /// SIGTERM or SIGINT.
+    Signal,
+    /// An external plant was silent for `[loop] idle_exit_s`.
+    IdleTimeout,
+    /// The spawned plant exited before its first state.
+    PlantExitedAtStart,
+    /// No first state within `[loop] startup_timeout_s`.
+    StartupTimeout,
+    /// The spawned plant exited with an error while running.
+    PlantLost,
+    /// The iceoryx2 transport failed.
+    TransportError,
+}
+
+impl EndReason {
+    /// The name in the run summary.
+    pub fn name(self) -> &'static str {
+        match self {
+            EndReason::PlantFinished => "plant-finished",
+            EndReason::StopRequest => "stop-request",
+            EndReason::Signal => "signal",
+            EndReason::IdleTimeout => "idle-timeout",
+            EndReason::PlantExitedAtStart => "plant-exited-at-start",
+            EndReason::StartupTimeout => "startup-timeout",
+            EndReason::PlantLost => "plant-lost",
+            EndReason::TransportError => "transport-error",
+        }
+    }
+
+    /// A run that ended this way failed (`pbd-ctrl run` exits 1).
+    pub fn is_failure(self) -> bool {
+        matches!(
+            self,
+            EndReason::PlantExitedAtStart
+                | EndReason::StartupTimeout
+                | EndReason::PlantLost
+                | EndReason::TransportError
+        )
+    }
+}
+
+impl std::fmt::Display for EndReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// What a run did.
 #[derive(Debug, Clone)]
 pub struct RunSummary {
     /// Ticks answered.
     pub ticks: u64,
     /// Why the loop ended.
-    pub ended_by: &'static str,
+    pub ended_by: EndReason,
     /// Watchdog faults (events of the fault kinds).
     pub faults: u64,
     /// Controller compute time per tick ([`Controller::tick`]: checks, model, control law;
@@ -108,7 +162,7 @@ impl RunSummary {
         format!(
             "{{\"pbd_ctrl\":{{\"ticks\":{},\"ended_by\":\"{}\",\"faults\":{},\"compute\":{},\"jitter\":{},\"overruns\":{},\"overrun_run_max\":{},\"wall_s\":{:.4},\"sim_s\":{:.4},\"realtime_factor\":{:.3},\"tracking_rms_mm\":{:.4},\"tracking_max_mm\":{:.4},\"plant_exit\":{},\"log_messages\":{},\"log_dropped\":{},\"sched_fifo\":{},\"mlockall\":{},\"script_done\":{},\"velocity_braked\":{},\"teach\":{},\"play\":{}}}}}",
             self.ticks,
-            self.ended_by,
+            self.ended_by.name(),
             self.faults,
             self.compute.to_json(),
             self.jitter.to_json(),
@@ -454,7 +508,7 @@ pub fn run_loop(
     let mut silent_reported = false;
     // the last tick of a plant that runs `duration` seconds starts at duration - period
     let end_sim = cfg.plant.duration - 1.5 * period_ns as f64 * 1e-9;
-    let ended_by: &'static str;
+    let ended_by: EndReason;
     loop {
         if paced {
             pacing::sleep_until(deadline);
@@ -483,7 +537,7 @@ pub fn run_loop(
                         lp.events
                             .push(EventKind::PlantLost, s.code().unwrap_or(-1) as f64);
                         lp.flush_events();
-                        ended_by = "plant-exited-at-start";
+                        ended_by = EndReason::PlantExitedAtStart;
                         break;
                     }
                     if since.elapsed() < startup {
@@ -491,26 +545,26 @@ pub fn run_loop(
                         deadline = pacing::now_ns() + period_ns;
                         continue;
                     }
-                    ended_by = "startup-timeout";
+                    ended_by = EndReason::StartupTimeout;
                     break;
                 }
                 let expected_end = child.is_some() && last_sim >= end_sim;
                 if let Some(c) = child.as_deref_mut() {
                     if expected_end {
                         if c.wait_exit(Duration::from_secs(20)).is_some() {
-                            ended_by = "plant-finished";
+                            ended_by = EndReason::PlantFinished;
                             break;
                         }
                     } else if let Some(s) = c.try_exit() {
                         if s.success() {
-                            ended_by = "plant-finished";
+                            ended_by = EndReason::PlantFinished;
                             break;
                         }
                         lp.events
                             .push(EventKind::PlantLost, s.code().unwrap_or(-1) as f64);
                         ctrl.plant_silent(cfg.watchdog.timeout_ticks, &mut lp.events);
                         lp.flush_events();
-                        ended_by = "plant-lost";
+                        ended_by = EndReason::PlantLost;
                         break;
                     }
                 }
@@ -521,14 +575,14 @@ pub fn run_loop(
                     lp.flush_events();
                 }
                 if idle_exit > 0.0 && since.elapsed().as_secs_f64() >= idle_exit {
-                    ended_by = "idle-timeout";
+                    ended_by = EndReason::IdleTimeout;
                     break;
                 }
                 // the control service while the plant is silent: status (safe hold) is
                 // current and a stop acts now, not when the plant resumes
                 status.faults = lp.faults;
                 if lp.serve(commands, ctrl, &status) {
-                    ended_by = "stop-request";
+                    ended_by = EndReason::StopRequest;
                     break;
                 }
                 if paced {
@@ -537,17 +591,18 @@ pub fn run_loop(
                 continue;
             }
             Err(PlantError::Interrupted) => {
-                ended_by = "signal";
+                ended_by = EndReason::Signal;
                 break;
             }
             Err(PlantError::LayoutVersion { got, .. }) => {
-                lp.events.push(EventKind::BadState, 300.0 + got as f64);
+                lp.events
+                    .push(EventKind::BadState, crate::controller::bad_layout_code(got));
                 lp.flush_events();
                 continue;
             }
             Err(e) => {
                 eprintln!("pbd-ctrl: {e}");
-                ended_by = "transport-error";
+                ended_by = EndReason::TransportError;
                 break;
             }
         }
@@ -562,7 +617,7 @@ pub fn run_loop(
         let t1 = pacing::now_ns();
         if let Err(e) = plant.send_command(&cmd) {
             eprintln!("pbd-ctrl: {e}");
-            ended_by = "transport-error";
+            ended_by = EndReason::TransportError;
             break;
         }
         let dt = t1 - t0;
@@ -578,7 +633,7 @@ pub fn run_loop(
         last_sim = sim;
         lp.seq = st.seq;
         lp.sim_time = sim;
-        if matches!(reference.mode, 3 | 5 | 6) {
+        if Mode::from_code(reference.mode).is_some_and(Mode::tracks_a_reference) {
             let e = reference.tracking_error;
             err_sq += e * e;
             err_n += 1;
@@ -620,7 +675,7 @@ pub fn run_loop(
                 tracking_error: reference.tracking_error,
             };
             if lp.serve(commands, ctrl, &status) {
-                ended_by = "stop-request";
+                ended_by = EndReason::StopRequest;
                 break;
             }
         }

@@ -445,11 +445,10 @@ fn run_cmd(a: &RunArgs) -> ExitCode {
                 );
             }
             println!("{}", s.to_json());
-            match s.ended_by {
-                "plant-lost" | "plant-exited-at-start" | "transport-error" | "startup-timeout" => {
-                    ExitCode::FAILURE
-                }
-                _ => ExitCode::SUCCESS,
+            if s.ended_by.is_failure() {
+                ExitCode::FAILURE
+            } else {
+                ExitCode::SUCCESS
             }
         }
         Err(e) => {

@@ -90,23 +90,7 @@ pub trait Player {
 pub use pbd_learn::embedded::DEFAULT_URDF;
 
 /// Joint names in wire order.
-pub const WIRE_JOINTS: [&str; N_JOINTS] = [
-    "torso_joint",
-    "left_joint_1",
-    "left_joint_2",
-    "left_joint_3",
-    "left_joint_4",
-    "left_joint_5",
-    "left_joint_6",
-    "left_joint_7",
-    "right_joint_1",
-    "right_joint_2",
-    "right_joint_3",
-    "right_joint_4",
-    "right_joint_5",
-    "right_joint_6",
-    "right_joint_7",
-];
+pub use crate::wire::JOINT_NAMES as WIRE_JOINTS;
 
 /// Setting up the controller failed.
 #[derive(Debug, thiserror::Error)]
@@ -180,11 +164,38 @@ pub enum Health {
     Ok,
     /// `seq` is not the previous + 1.
     WrongSequence(u64),
-    /// NaN/inf or out of range at this joint (wire index; 100 + i for velocities, 200 for
-    /// other fields).
-    BadState(usize),
+    /// A NaN, infinite or out-of-range field.
+    BadState(BadField),
     /// Wrong layout version.
     LayoutVersion(u64),
+}
+
+/// Which field of a plant state the watchdog refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BadField {
+    /// Joint position (wire index): not finite or beyond the URDF limits plus the margin.
+    Position(usize),
+    /// Joint velocity (wire index): not finite or beyond `max_abs_qdot`.
+    Velocity(usize),
+    /// Simulation time, wrist wrenches or measured torques not finite.
+    Other,
+}
+
+impl BadField {
+    /// The `BadState` event's value: `i` for position `i`, `100 + i` for velocity `i`, 200 for
+    /// the other fields ([`bad_layout_code`] for a wrong layout version).
+    pub fn code(self) -> f64 {
+        match self {
+            BadField::Position(i) => i as f64,
+            BadField::Velocity(i) => (100 + i) as f64,
+            BadField::Other => 200.0,
+        }
+    }
+}
+
+/// The `BadState` event's value for a state of layout version `v`: `300 + v`.
+pub fn bad_layout_code(v: u64) -> f64 {
+    300.0 + v as f64
 }
 
 /// Sequence and range checks of incoming states.
@@ -208,11 +219,11 @@ impl Watchdog {
         for i in 0..N_JOINTS {
             let q = st.q[i];
             if !q.is_finite() || q < self.q_lo[i] || q > self.q_hi[i] {
-                return Health::BadState(i);
+                return Health::BadState(BadField::Position(i));
             }
             let qd = st.qdot[i];
             if !qd.is_finite() || qd.abs() > self.max_qdot {
-                return Health::BadState(100 + i);
+                return Health::BadState(BadField::Velocity(i));
             }
         }
         if !st.sim_time.is_finite()
@@ -223,7 +234,7 @@ impl Watchdog {
                 .chain(&st.tau_measured)
                 .any(|x| !x.is_finite())
         {
-            return Health::BadState(200);
+            return Health::BadState(BadField::Other);
         }
         if let Some(e) = expected {
             if st.seq != e {
@@ -628,12 +639,12 @@ impl Controller {
                 events.push(EventKind::WrongSequence, s as f64);
                 self.enter_safe_hold(events);
             }
-            Health::BadState(i) => {
-                events.push(EventKind::BadState, i as f64);
+            Health::BadState(field) => {
+                events.push(EventKind::BadState, field.code());
                 self.enter_safe_hold(events);
             }
             Health::LayoutVersion(v) => {
-                events.push(EventKind::BadState, 300.0 + v as f64);
+                events.push(EventKind::BadState, bad_layout_code(v));
                 self.enter_safe_hold(events);
             }
         }
@@ -654,7 +665,7 @@ impl Controller {
         let ok = if self.safe_hold || !self.have_good_q {
             self.safe_hold_torques(st);
             cmd.mode = mode::HOLD;
-            reference.mode = 100;
+            reference.mode = Mode::SAFE_HOLD_CODE;
             true
         } else {
             reference.mode = self.mode.code();
@@ -683,7 +694,7 @@ impl Controller {
         if let Some(joint) = bad {
             self.command_fault(joint, st, events);
             cmd.mode = mode::HOLD;
-            reference.mode = 100;
+            reference.mode = Mode::SAFE_HOLD_CODE;
         }
         // saturate to the effort limits and report
         let mut sat = 0;
