@@ -17,6 +17,7 @@ def test_struct_sizes_offsets_and_type_names_agree(pbd_ctrl):
     py = wire.layout_dict()
     assert rust["layout_version"] == py["layout_version"] == wire.LAYOUT_VERSION
     assert rust["n_joints"] == wire.N_JOINTS == len(wire.JOINT_NAMES)
+    assert rust["joint_names"] == wire.JOINT_NAMES  # names and order, not only the count
     for key in ("state", "command"):
         assert rust[key]["type_name"] == py[key]["type_name"]
         assert rust[key]["size"] == py[key]["size"], key
@@ -52,3 +53,11 @@ def test_names_under_a_prefix():
         "state_event": "pbd/run-7/state_ready",
         "command_event": "pbd/run-7/command_ready",
     }
+
+
+def test_the_home_posture_has_one_value_across_languages():
+    """The plant's start posture is the controller's home and the learner's naive start."""
+    import pbd
+    from pbd_sim.plant import DEFAULT_Q0
+
+    assert tuple(pbd.learn.HOME_Q) == tuple(DEFAULT_Q0)

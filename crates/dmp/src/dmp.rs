@@ -145,6 +145,26 @@ impl<S: TransformationSystem> DmpState<S> {
 impl<S: TransformationSystem> Dmp<S> {
     /// Fits both directions to a demonstration with strictly increasing (possibly
     /// non-uniform) `times`; `tau` is the demo's duration.
+    ///
+    /// ```
+    /// use pbd_dmp::{DmpSettings, VectorDmp};
+    /// // a 2 s demonstration of a 1-D reach from 0 to 1 (smooth step)
+    /// let times: Vec<f64> = (0..=200).map(|k| k as f64 * 0.01).collect();
+    /// let samples: Vec<Vec<f64>> = times
+    ///     .iter()
+    ///     .map(|t| vec![0.5 - 0.5 * (std::f64::consts::PI * t / 2.0).cos()])
+    ///     .collect();
+    /// let dmp = VectorDmp::fit(DmpSettings::default(), &times, &samples).unwrap();
+    /// let mut state = dmp.start_state();
+    /// for _ in 0..2000 {
+    ///     dmp.step(&mut state, 0.001, 1.0).unwrap(); // nu = 1: as demonstrated
+    /// }
+    /// assert!((state.system().y[0] - 1.0).abs() < 0.01); // at the goal after tau
+    /// for _ in 0..2000 {
+    ///     dmp.step(&mut state, 0.001, -1.0).unwrap(); // nu < 0: back along the path
+    /// }
+    /// assert!(state.system().y[0].abs() < 0.01);
+    /// ```
     pub fn fit(
         settings: DmpSettings,
         times: &[f64],

@@ -259,6 +259,33 @@ pub fn task_error(nominal: &CoopPose, actual: &CoopPose) -> Vector12 {
 /// The bi-manual impedance control law, eq. 28-32 (see the module docs for conventions).
 /// Writes the torques into `data.control.tau` (saturated) and `data.control.tau_raw`; also
 /// leaves `H`, `h`, the cooperative quantities and the task error in `data`.
+///
+/// ```
+/// use pbd_dualarm::*;
+/// let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/bimanual_lwr4.urdf");
+/// let model = Model::from_urdf_file(urdf, "left_tcp", "right_tcp").unwrap();
+/// let mut data = Data::new(&model);
+/// let q = [0.0, -0.7, -0.6, 0.3, 1.5, -0.2, -1.0, -1.9, 0.7, -0.6, -0.3, 1.8, 0.3, -0.8, 1.8];
+/// let still = [0.0; 15];
+/// // hold the cooperative pose the robot is in: 1000 N/m, 300 N m/rad, critical damping
+/// cooperative_jacobians(&model, &mut data, &q).unwrap();
+/// let reference = Reference::at_rest(data.coop.geometry.pose);
+/// let gains = ControlGains::diagonal(&model, 1000.0, 300.0, 10.0);
+/// let zero = Vector12::zeros();
+/// let input = ControlInput {
+///     q: &q,
+///     qd: &still,
+///     reference: &reference,
+///     f_desired: &zero,
+///     f_measured: &zero,
+///     qd0: &still,
+/// };
+/// control_law(&model, &mut data, &gains, &input).unwrap();
+/// // at the reference and at rest the law only compensates gravity: tau = g(q)
+/// let tau = data.control.tau.clone();
+/// gravity_torques(&model, &mut data, &q).unwrap();
+/// assert!((tau - &data.gravity).norm() < 1e-6);
+/// ```
 pub fn control_law(
     model: &Model,
     data: &mut Data,

@@ -288,6 +288,27 @@ impl Model {
     }
 
     /// Loads a URDF from text; the arms are the chains ending at the frames `tcp1` and `tcp2`.
+    ///
+    /// ```
+    /// use pbd_dualarm::{crba, Data, Model};
+    /// let urdf = r#"<robot name="two_pendulums">
+    ///   <link name="base"/>
+    ///   <link name="a"><inertial><mass value="1"/><origin xyz="0 0 -0.5"/>
+    ///     <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+    ///   <link name="b"><inertial><mass value="2"/><origin xyz="0 0 -0.5"/>
+    ///     <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+    ///   <joint name="ja" type="revolute"><parent link="base"/><child link="a"/>
+    ///     <axis xyz="1 0 0"/><limit lower="-3" upper="3" effort="10" velocity="2"/></joint>
+    ///   <joint name="jb" type="revolute"><parent link="base"/><child link="b"/>
+    ///     <origin xyz="0 1 0"/><axis xyz="1 0 0"/><limit lower="-3" upper="3" effort="10" velocity="2"/></joint>
+    /// </robot>"#;
+    /// let model = Model::from_urdf_str(urdf, "a", "b").unwrap();
+    /// let mut data = Data::new(&model);
+    /// crba(&model, &mut data, &[0.0, 0.0]).unwrap();
+    /// // a point mass m at 0.5 m plus its own inertia about the axis: m 0.25 + 0.01
+    /// assert!((data.mass_matrix[(0, 0)] - 0.26).abs() < 1e-12);
+    /// assert!((data.mass_matrix[(1, 1)] - 0.51).abs() < 1e-12);
+    /// ```
     pub fn from_urdf_str(text: &str, tcp1: &str, tcp2: &str) -> Result<Self, DualArmError> {
         let robot = match urdf_rs::read_from_string(text) {
             Ok(r) => r,

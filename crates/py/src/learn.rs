@@ -544,6 +544,8 @@ pub fn register(parent: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyStiffnessEstimator>()?;
     m.add("SKILL_FORMAT_VERSION", pl::skill::SKILL_FORMAT_VERSION)?;
     m.add("DEMO_FORMAT_VERSION", pl::format::DEMO_FORMAT_VERSION)?;
+    // the plant's start posture (wire joint order), the naive initial configuration
+    m.add("HOME_Q", pl::config::HOME_Q.to_vec())?;
     parent.add_submodule(&m)?;
     Ok(())
 }

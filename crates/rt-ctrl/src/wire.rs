@@ -231,9 +231,10 @@ impl StructLayout {
 /// printed by `pbd-ctrl wire-layout`.
 pub fn layout_json() -> String {
     format!(
-        "{{\"layout_version\":{},\"n_joints\":{},\"services\":{{\"state\":\"{}\",\"command\":\"{}\",\"state_event\":\"{}\",\"command_event\":\"{}\"}},\"constants\":{{\"GRIPPER_OPEN\":{},\"GRIPPER_CLOSED\":{},\"MODE_ZERO_TORQUE\":{},\"MODE_HOLD\":{},\"MODE_TEACH\":{},\"MODE_PLAY\":{},\"MODE_ECHO\":{}}},\"state\":{},\"command\":{}}}",
+        "{{\"layout_version\":{},\"n_joints\":{},\"joint_names\":{},\"services\":{{\"state\":\"{}\",\"command\":\"{}\",\"state_event\":\"{}\",\"command_event\":\"{}\"}},\"constants\":{{\"GRIPPER_OPEN\":{},\"GRIPPER_CLOSED\":{},\"MODE_ZERO_TORQUE\":{},\"MODE_HOLD\":{},\"MODE_TEACH\":{},\"MODE_PLAY\":{},\"MODE_ECHO\":{}}},\"state\":{},\"command\":{}}}",
         LAYOUT_VERSION,
         N_JOINTS,
+        serde_json::json!(JOINT_NAMES),
         STATE_SERVICE,
         COMMAND_SERVICE,
         STATE_EVENT,
@@ -249,6 +250,26 @@ pub fn layout_json() -> String {
         command_layout().to_json()
     )
 }
+
+/// Joint names in wire order (the plant's `pbd_sim.wire.JOINT_NAMES`, compared by a test through
+/// `pbd-ctrl wire-layout`).
+pub const JOINT_NAMES: [&str; N_JOINTS] = [
+    "torso_joint",
+    "left_joint_1",
+    "left_joint_2",
+    "left_joint_3",
+    "left_joint_4",
+    "left_joint_5",
+    "left_joint_6",
+    "left_joint_7",
+    "right_joint_1",
+    "right_joint_2",
+    "right_joint_3",
+    "right_joint_4",
+    "right_joint_5",
+    "right_joint_6",
+    "right_joint_7",
+];
 
 /// Test helper: no padding anywhere (each field starts where the previous one ended,
 /// 8-byte elements), 8-byte aligned.
