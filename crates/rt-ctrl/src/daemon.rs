@@ -153,41 +153,41 @@ pub struct RunSummary {
 }
 
 impl RunSummary {
-    /// One JSON line (`{"pbd_ctrl": {...}}`).
+    /// One JSON line (`{"pbd_ctrl": {...}}`); non-finite numbers are `null`.
     pub fn to_json(&self) -> String {
         let (msgs, dropped) = self
             .log
             .as_ref()
             .map_or((0, 0), |l| (l.messages, l.dropped));
-        format!(
-            "{{\"pbd_ctrl\":{{\"ticks\":{},\"ended_by\":\"{}\",\"faults\":{},\"compute\":{},\"jitter\":{},\"overruns\":{},\"overrun_run_max\":{},\"wall_s\":{:.4},\"sim_s\":{:.4},\"realtime_factor\":{:.3},\"tracking_rms_mm\":{:.4},\"tracking_max_mm\":{:.4},\"plant_exit\":{},\"log_messages\":{},\"log_dropped\":{},\"sched_fifo\":{},\"mlockall\":{},\"script_done\":{},\"velocity_braked\":{},\"teach\":{},\"play\":{}}}}}",
-            self.ticks,
-            self.ended_by.name(),
-            self.faults,
-            self.compute.to_json(),
-            self.jitter.to_json(),
-            self.overruns,
-            self.overrun_run_max,
-            self.wall_s,
-            self.sim_s,
-            if self.wall_s > 0.0 { self.sim_s / self.wall_s } else { 0.0 },
-            self.tracking_rms * 1e3,
-            self.tracking_max * 1e3,
-            self.plant_exit.map_or("null".to_string(), |c| c.to_string()),
-            msgs,
-            dropped,
-            self.realtime.as_ref().is_some_and(|r| r.fifo),
-            self.realtime.as_ref().is_some_and(|r| r.locked),
-            self.script_done,
-            self.velocity_braked,
-            self.teach_json(),
-            self.play_json(),
-        )
+        serde_json::json!({ "pbd_ctrl": {
+            "ticks": self.ticks,
+            "ended_by": self.ended_by.name(),
+            "faults": self.faults,
+            "compute": self.compute.to_json(),
+            "jitter": self.jitter.to_json(),
+            "overruns": self.overruns,
+            "overrun_run_max": self.overrun_run_max,
+            "wall_s": self.wall_s,
+            "sim_s": self.sim_s,
+            "realtime_factor": if self.wall_s > 0.0 { self.sim_s / self.wall_s } else { 0.0 },
+            "tracking_rms_mm": self.tracking_rms * 1e3,
+            "tracking_max_mm": self.tracking_max * 1e3,
+            "plant_exit": self.plant_exit,
+            "log_messages": msgs,
+            "log_dropped": dropped,
+            "sched_fifo": self.realtime.as_ref().is_some_and(|r| r.fifo),
+            "mlockall": self.realtime.as_ref().is_some_and(|r| r.locked),
+            "script_done": self.script_done,
+            "velocity_braked": self.velocity_braked,
+            "teach": self.teach_json(),
+            "play": self.play_json(),
+        }})
+        .to_string()
     }
 
-    fn play_json(&self) -> String {
+    fn play_json(&self) -> serde_json::Value {
         let Some(p) = &self.play else {
-            return "null".into();
+            return serde_json::Value::Null;
         };
         let t = |v: f64| serde_json::Value::from(if v.is_finite() { Some(v) } else { None });
         serde_json::json!({
@@ -201,22 +201,24 @@ impl RunSummary {
             // the execution time of the skill: start to release (end without a release)
             "execution_s": t(if p.release.is_finite() { p.release } else { p.skill_end } - p.skill_start),
         })
-        .to_string()
     }
 
-    fn teach_json(&self) -> String {
+    fn teach_json(&self) -> serde_json::Value {
         let Some((t, saved)) = &self.teach else {
-            return "null".into();
+            return serde_json::Value::Null;
         };
         let saved = match saved {
-            None => "null".to_string(),
-            Some(Ok(p)) => serde_json::json!({ "ok": true, "path": p }).to_string(),
-            Some(Err(e)) => serde_json::json!({ "ok": false, "error": e }).to_string(),
+            None => serde_json::Value::Null,
+            Some(Ok(p)) => serde_json::json!({ "ok": true, "path": p }),
+            Some(Err(e)) => serde_json::json!({ "ok": false, "error": e }),
         };
-        format!(
-            "{{\"cycles\":{},\"handovers\":{},\"phase\":{:.6},\"dropped\":{},\"saved\":{saved}}}",
-            t.cycle, t.handovers, t.phase, t.dropped
-        )
+        serde_json::json!({
+            "cycles": t.cycle,
+            "handovers": t.handovers,
+            "phase": t.phase,
+            "dropped": t.dropped,
+            "saved": saved,
+        })
     }
 }
 

@@ -115,11 +115,15 @@ impl Histogram {
 
 impl Summary {
     /// `{"count":..,"p50_us":..,...}`
-    pub fn to_json(&self) -> String {
-        format!(
-            "{{\"count\":{},\"p50_us\":{:.3},\"p99_us\":{:.3},\"p999_us\":{:.3},\"max_us\":{:.3},\"mean_us\":{:.3}}}",
-            self.count, self.p50_us, self.p99_us, self.p999_us, self.max_us, self.mean_us
-        )
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "count": self.count,
+            "p50_us": self.p50_us,
+            "p99_us": self.p99_us,
+            "p999_us": self.p999_us,
+            "max_us": self.max_us,
+            "mean_us": self.mean_us,
+        })
     }
 }
 

@@ -206,49 +206,51 @@ pub fn command_layout() -> StructLayout {
 
 impl StructLayout {
     /// JSON object `{"type_name":..,"size":..,"align":..,"fields":[{"name","offset","elem","count"}]}`.
-    pub fn to_json(&self) -> String {
-        let fields: Vec<String> = self
+    pub fn to_json(&self) -> serde_json::Value {
+        let fields: Vec<serde_json::Value> = self
             .fields
             .iter()
             .map(|f| {
-                format!(
-                    "{{\"name\":\"{}\",\"offset\":{},\"elem\":\"{}\",\"count\":{}}}",
-                    f.name, f.offset, f.elem, f.count
-                )
+                serde_json::json!({
+                    "name": f.name, "offset": f.offset, "elem": f.elem, "count": f.count,
+                })
             })
             .collect();
-        format!(
-            "{{\"type_name\":\"{}\",\"size\":{},\"align\":{},\"fields\":[{}]}}",
-            self.type_name,
-            self.size,
-            self.align,
-            fields.join(",")
-        )
+        serde_json::json!({
+            "type_name": self.type_name,
+            "size": self.size,
+            "align": self.align,
+            "fields": fields,
+        })
     }
 }
 
 /// `{"layout_version":1,"n_joints":15,"services":{..},"constants":{..},"state":{..},"command":{..}}`,
 /// printed by `pbd-ctrl wire-layout`.
 pub fn layout_json() -> String {
-    format!(
-        "{{\"layout_version\":{},\"n_joints\":{},\"joint_names\":{},\"services\":{{\"state\":\"{}\",\"command\":\"{}\",\"state_event\":\"{}\",\"command_event\":\"{}\"}},\"constants\":{{\"GRIPPER_OPEN\":{},\"GRIPPER_CLOSED\":{},\"MODE_ZERO_TORQUE\":{},\"MODE_HOLD\":{},\"MODE_TEACH\":{},\"MODE_PLAY\":{},\"MODE_ECHO\":{}}},\"state\":{},\"command\":{}}}",
-        LAYOUT_VERSION,
-        N_JOINTS,
-        serde_json::json!(JOINT_NAMES),
-        STATE_SERVICE,
-        COMMAND_SERVICE,
-        STATE_EVENT,
-        COMMAND_EVENT,
-        GRIPPER_OPEN,
-        GRIPPER_CLOSED,
-        mode::ZERO_TORQUE,
-        mode::HOLD,
-        mode::TEACH,
-        mode::PLAY,
-        mode::ECHO,
-        state_layout().to_json(),
-        command_layout().to_json()
-    )
+    serde_json::json!({
+        "layout_version": LAYOUT_VERSION,
+        "n_joints": N_JOINTS,
+        "joint_names": JOINT_NAMES,
+        "services": {
+            "state": STATE_SERVICE,
+            "command": COMMAND_SERVICE,
+            "state_event": STATE_EVENT,
+            "command_event": COMMAND_EVENT,
+        },
+        "constants": {
+            "GRIPPER_OPEN": GRIPPER_OPEN,
+            "GRIPPER_CLOSED": GRIPPER_CLOSED,
+            "MODE_ZERO_TORQUE": mode::ZERO_TORQUE,
+            "MODE_HOLD": mode::HOLD,
+            "MODE_TEACH": mode::TEACH,
+            "MODE_PLAY": mode::PLAY,
+            "MODE_ECHO": mode::ECHO,
+        },
+        "state": state_layout().to_json(),
+        "command": command_layout().to_json(),
+    })
+    .to_string()
 }
 
 /// Joint names in wire order (the plant's `pbd_sim.wire.JOINT_NAMES`, compared by a test through
@@ -318,9 +320,10 @@ mod tests {
 
     #[test]
     fn layout_json_is_well_formed() {
-        let j = layout_json();
-        assert!(j.starts_with("{\"layout_version\":1,"));
-        assert_eq!(j.matches('{').count(), j.matches('}').count());
-        assert!(j.contains("\"name\":\"wrench_right\""));
+        let j: serde_json::Value = serde_json::from_str(&layout_json()).unwrap();
+        assert_eq!(j["layout_version"], 1);
+        assert_eq!(j["joint_names"][15 - 1], "right_joint_7");
+        let fields = j["state"]["fields"].as_array().unwrap();
+        assert!(fields.iter().any(|f| f["name"] == "wrench_right"));
     }
 }
