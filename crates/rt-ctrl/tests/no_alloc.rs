@@ -7,42 +7,16 @@
 //! any further allocation (ours or a regression upstream) fails it.
 
 use core::time::Duration;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use pbd_rt_ctrl::ipc::{IceoryxPlant, IpcSettings, PlantPort, WaitMode};
 use pbd_rt_ctrl::plant::Plant;
 use pbd_rt_ctrl::wire::{PlantCommand, PlantState};
 
-struct Counting;
-
-static COUNTING: AtomicBool = AtomicBool::new(false);
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
+#[path = "../../../tests/support/counting_alloc.rs"]
+mod counting_alloc;
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: counting_alloc::Counting = counting_alloc::Counting;
+use counting_alloc::{counted, so_far};
 
 fn ticks(wait: WaitMode, tag: &str) {
     let prefix = format!("pbd-rust-test/{}-noalloc-{tag}", std::process::id());
@@ -61,19 +35,19 @@ fn ticks(wait: WaitMode, tag: &str) {
     let mut got_cmd = PlantCommand::default();
     let mut per_op = [0usize; 4];
     let mut tick = |k: u64, st: &mut PlantState| {
-        let a0 = ALLOCS.load(Ordering::SeqCst);
+        let a0 = so_far();
         st.seq = k;
         port.publish_state(st).unwrap();
-        let a1 = ALLOCS.load(Ordering::SeqCst);
+        let a1 = so_far();
         assert!(ctrl.recv_state(&mut got, Duration::from_secs(1)).unwrap());
-        let a2 = ALLOCS.load(Ordering::SeqCst);
+        let a2 = so_far();
         cmd.seq = got.seq;
         ctrl.send_command(&cmd).unwrap();
-        let a3 = ALLOCS.load(Ordering::SeqCst);
+        let a3 = so_far();
         assert!(port
             .recv_command(&mut got_cmd, Duration::from_secs(1))
             .unwrap());
-        let a4 = ALLOCS.load(Ordering::SeqCst);
+        let a4 = so_far();
         per_op[0] += a1 - a0;
         per_op[1] += a2 - a1;
         per_op[2] += a3 - a2;
@@ -83,12 +57,11 @@ fn ticks(wait: WaitMode, tag: &str) {
     for k in 0..100 {
         tick(k, &mut st); // warm-up: connections are established on first use
     }
-    ALLOCS.store(0, Ordering::SeqCst);
-    COUNTING.store(true, Ordering::SeqCst);
-    for k in 100..1100 {
-        tick(k, &mut st);
-    }
-    COUNTING.store(false, Ordering::SeqCst);
+    counted(|| {
+        for k in 100..1100 {
+            tick(k, &mut st);
+        }
+    });
     eprintln!("{tag}: allocations per op over 1000 ticks [publish_state, recv_state, send_command, recv_command] = {per_op:?}");
     let n = 1000;
     assert_eq!(per_op[1], 0, "{tag}: recv_state allocates");
@@ -102,7 +75,7 @@ fn ticks(wait: WaitMode, tag: &str) {
         per_op[2] <= n,
         "{tag}: send_command allocates more than iceoryx2's loan"
     );
-    assert_eq!(ALLOCS.load(Ordering::SeqCst), per_op.iter().sum::<usize>());
+    assert_eq!(so_far(), per_op.iter().sum::<usize>());
 }
 
 // one test function: the allocation counter is process-global

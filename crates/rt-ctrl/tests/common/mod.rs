@@ -1,58 +1,17 @@
-//! A counting allocator for the no-allocation tests: counts the calling thread's allocations
-//! while `counted` runs (each test binary declares it as its `#[global_allocator]`), and a
-//! minimal plant around the controller's own dynamics.
+//! The counting allocator of the no-allocation tests (`tests/support/counting_alloc.rs`; each
+//! test binary declares it as its `#[global_allocator]`) and a minimal plant around the
+//! controller's own dynamics.
 
 #![allow(dead_code)] // each test binary uses part of it
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 
 use nalgebra::{DVector, Vector3};
 use pbd_dualarm::{bias_forces, cooperative_jacobians, crba, Data, Model, Vector12};
 use pbd_rt_ctrl::wire::{PlantCommand, PlantState, LAYOUT_VERSION, N_JOINTS};
 
-pub struct Counting;
-
-thread_local! {
-    static COUNT: Cell<bool> = const { Cell::new(false) };
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn note() {
-    // try_with: the thread-locals may be gone during thread teardown
-    let _ = COUNT.try_with(|c| {
-        if c.get() {
-            let _ = ALLOCS.try_with(|a| a.set(a.get() + 1));
-        }
-    });
-}
-
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-/// Runs `f` and returns its result with the number of allocations it made on this thread.
-pub fn counted<R>(f: impl FnOnce() -> R) -> (R, usize) {
-    ALLOCS.with(|a| a.set(0));
-    COUNT.with(|c| c.set(true));
-    let r = f();
-    COUNT.with(|c| c.set(false));
-    (r, ALLOCS.with(|a| a.get()))
-}
+#[path = "../../../../tests/support/counting_alloc.rs"]
+mod counting_alloc;
+#[allow(unused_imports)] // each test binary uses part of it
+pub use counting_alloc::{counted, Counting};
 
 /// Tick of the test plants [s].
 pub const DT: f64 = 5e-4;
