@@ -560,16 +560,25 @@ pub fn adapt_stiffness(
 /// Manipulability `w_i = sqrt(det(J_i J_i^T))` of both arms (TCP Jacobians after FK or any
 /// call that computed them into `data.coop.j_tcp`, e.g. [`crate::cooperative_jacobians`]).
 pub fn manipulability(data: &Data) -> [f64; 2] {
+    manipulability_of(&data.coop.j_tcp)
+}
+
+/// [`manipulability`] of both arms from a `(12, nv)` TCP Jacobian (arm 1's rows first).
+/// Does not allocate.
+pub fn manipulability_of(j_tcp: &DMatrix<f64>) -> [f64; 2] {
     let mut w = [0.0; 2];
     for (arm, wi) in w.iter_mut().enumerate() {
-        let m = arm_jjt(data, arm);
+        let m = jjt(j_tcp, arm);
         *wi = m.determinant().max(0.0).sqrt();
     }
     w
 }
 
 fn arm_jjt(data: &Data, arm: usize) -> nalgebra::Matrix6<f64> {
-    let j = &data.coop.j_tcp;
+    jjt(&data.coop.j_tcp, arm)
+}
+
+fn jjt(j: &DMatrix<f64>, arm: usize) -> nalgebra::Matrix6<f64> {
     let mut m = nalgebra::Matrix6::zeros();
     for r in 0..6 {
         for s in r..6 {

@@ -88,8 +88,8 @@ pub use algorithms::{
 };
 pub use control::{
     adapt_stiffness, adapted_stiffness_matrix, control_law, damped_pseudo_inverse,
-    joint_limit_velocity, manipulability, null_space_projector, singularity_avoidance_velocity,
-    ControlGains, ControlInput, ControlReport, Damping, Reference,
+    joint_limit_velocity, manipulability, manipulability_of, null_space_projector,
+    singularity_avoidance_velocity, ControlGains, ControlInput, ControlReport, Damping, Reference,
 };
 pub use coop::{
     absolute_relative, absolute_relative_near, arms_from_absolute_relative, cooperative_jacobians,

@@ -246,14 +246,10 @@ pub fn alignments(model: &Model) -> Result<Vec<Alignment>, LearnError> {
     Ok(found)
 }
 
+/// The smaller of the two arms' manipulabilities (`pbd_dualarm::manipulability_of`).
 fn manipulability(j: &DMatrix<f64>) -> f64 {
-    let mut w = f64::INFINITY;
-    for arm in 0..2 {
-        let ji = j.rows(6 * arm, 6).into_owned();
-        let m = &ji * ji.transpose();
-        w = w.min(m.determinant().max(0.0).sqrt());
-    }
-    w
+    let [w1, w2] = pbd_dualarm::manipulability_of(j);
+    w1.min(w2)
 }
 
 impl<'a> Ik<'a> {

@@ -4,9 +4,8 @@
 //! and its null space steered along the skill's posture path (the joint path the
 //! configuration search tracked, `initial_configuration.posture`).
 
-use nalgebra::Vector3;
 use pbd_dmp::{BimanualDmp, BimanualSystem, DmpState};
-use pbd_dualarm::{CoopPose, Reference, Vector12};
+use pbd_dualarm::{Reference, Vector12};
 
 use super::robot::Robot;
 use super::{Events, Player};
@@ -259,12 +258,7 @@ pub fn dmp_state_reference(
 ) -> Reference {
     let ((pa, oa), (pr, or)) = state.system();
     let k = state.speed_over_tau();
-    let pose = CoopPose {
-        p_a: Vector3::new(pa.y[0], pa.y[1], pa.y[2]),
-        q_a: oa.q,
-        p_r: Vector3::new(pr.y[0], pr.y[1], pr.y[2]),
-        q_r: or.q,
-    };
+    let pose = pbd_learn::pipeline::dmp_pose(state);
     let mut v = Vector12::zeros();
     for i in 0..3 {
         v[i] = k * pa.z[i];
