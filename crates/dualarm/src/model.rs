@@ -7,6 +7,7 @@
 
 use crate::error::DualArmError;
 use nalgebra::{Matrix3, Rotation3, SymmetricEigen, Vector3};
+use std::collections::HashMap;
 
 /// Joint models supported by the library.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -222,11 +223,445 @@ fn scan_unknown_joint_type(text: &str) -> Option<DualArmError> {
     None
 }
 
+/// The URDF's tree: link indices by name, the depth-first order and each link's new index.
+struct Tree<'a> {
+    link_idx: HashMap<&'a str, usize>,
+    order: Vec<(usize, Option<usize>)>,
+    new_index: Vec<usize>,
+}
+
+/// Step 1: names, parents and children, one root, no loops; the links in depth-first order
+/// from the root (children in URDF joint order) as `(URDF link, its parent joint)`, and each
+/// URDF link's index in that order.
+fn tree(robot: &urdf_rs::Robot) -> Result<Tree<'_>, DualArmError> {
+    let mut link_idx: HashMap<&str, usize> = HashMap::new();
+    for (i, l) in robot.links.iter().enumerate() {
+        if link_idx.insert(l.name.as_str(), i).is_some() {
+            return Err(DualArmError::DuplicateName {
+                element: "link",
+                name: l.name.clone(),
+            });
+        }
+    }
+    let mut joint_names: HashMap<&str, ()> = HashMap::new();
+    // parent joint of each URDF link
+    let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
+    for (ji, j) in robot.joints.iter().enumerate() {
+        if joint_names.insert(j.name.as_str(), ()).is_some() {
+            return Err(DualArmError::DuplicateName {
+                element: "joint",
+                name: j.name.clone(),
+            });
+        }
+        let p = *link_idx
+            .get(j.parent.link.as_str())
+            .ok_or_else(|| DualArmError::MissingLink {
+                joint: j.name.clone(),
+                link: j.parent.link.clone(),
+            })?;
+        let c = *link_idx
+            .get(j.child.link.as_str())
+            .ok_or_else(|| DualArmError::MissingLink {
+                joint: j.name.clone(),
+                link: j.child.link.clone(),
+            })?;
+        if p == c {
+            return Err(DualArmError::Loop {
+                link: j.child.link.clone(),
+            });
+        }
+        if let Some(prev) = parent_joint[c] {
+            return Err(DualArmError::MultipleParents {
+                link: j.child.link.clone(),
+                first: robot.joints[prev].name.clone(),
+                second: j.name.clone(),
+            });
+        }
+        parent_joint[c] = Some(ji);
+        children[p].push(ji);
+    }
+    if robot.links.is_empty() {
+        return Err(DualArmError::Root { found: Vec::new() });
+    }
+    let roots: Vec<usize> = (0..robot.links.len())
+        .filter(|&i| parent_joint[i].is_none())
+        .collect();
+    if roots.len() != 1 {
+        if roots.is_empty() {
+            // every link has a parent: walk up from any link until a link repeats
+            return Err(DualArmError::Loop {
+                link: robot.links[loop_link(&parent_joint, robot, &link_idx, 0)]
+                    .name
+                    .clone(),
+            });
+        }
+        return Err(DualArmError::Root {
+            found: roots.iter().map(|&i| robot.links[i].name.clone()).collect(),
+        });
+    }
+    // Depth-first traversal from the root, children in URDF joint order.
+    let mut order: Vec<(usize, Option<usize>)> = Vec::new(); // (urdf link, joint)
+    let mut stack: Vec<(usize, Option<usize>)> = vec![(roots[0], None)];
+    let mut visited = vec![false; robot.links.len()];
+    while let Some((l, j)) = stack.pop() {
+        visited[l] = true;
+        order.push((l, j));
+        for &cj in children[l].iter().rev() {
+            let c = link_idx[robot.joints[cj].child.link.as_str()];
+            stack.push((c, Some(cj)));
+        }
+    }
+    if let Some(i) = visited.iter().position(|v| !v) {
+        // links not reachable from the root but all with parents: a detached loop
+        return Err(DualArmError::Loop {
+            link: robot.links[loop_link(&parent_joint, robot, &link_idx, i)]
+                .name
+                .clone(),
+        });
+    }
+    let mut new_index = vec![usize::MAX; robot.links.len()];
+    for (k, (l, _)) in order.iter().enumerate() {
+        new_index[*l] = k;
+    }
+
+    Ok(Tree {
+        link_idx,
+        order,
+        new_index,
+    })
+}
+
+/// Step 2: the links (inertia in the link frame, joint origin and axis) and the moving joints
+/// (kind, limits), checked for plausible values, in tree order.
+fn links_and_joints(
+    robot: &urdf_rs::Robot,
+    tree: &Tree<'_>,
+) -> Result<(Vec<Link>, Vec<Joint>), DualArmError> {
+    let Tree {
+        link_idx,
+        order,
+        new_index,
+    } = tree;
+    let mut links: Vec<Link> = Vec::with_capacity(order.len());
+    let mut joints: Vec<Joint> = Vec::new();
+    for (l, j) in order.iter() {
+        let ul = &robot.links[*l];
+        let Inertial {
+            mass,
+            i_in,
+            inertia,
+            com,
+        } = inertial(ul)?;
+        let (kind, parent, joint_name, origin_rot, origin_pos, axis, dof) = match j {
+            None => (
+                JointKind::Fixed,
+                None,
+                String::new(),
+                Matrix3::identity(),
+                Vector3::zeros(),
+                Vector3::zeros(),
+                None,
+            ),
+            Some(ji) => {
+                let uj = &robot.joints[*ji];
+                let kind = match uj.joint_type {
+                    urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+                        JointKind::Revolute
+                    }
+                    urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+                    urdf_rs::JointType::Fixed => JointKind::Fixed,
+                    ref other => {
+                        return Err(DualArmError::UnsupportedJointType {
+                            joint: uj.name.clone(),
+                            kind: format!("{other:?}").to_lowercase(),
+                        })
+                    }
+                };
+                if !bounded3(&uj.origin.xyz, URDF_ORIGIN_MAX)
+                    || !bounded3(&uj.origin.rpy, URDF_ORIGIN_MAX)
+                {
+                    return Err(DualArmError::NonFiniteElement {
+                        element: "joint",
+                        name: uj.name.clone(),
+                        field: "origin",
+                    });
+                }
+                let mut axis = Vector3::zeros();
+                let mut dof = None;
+                if kind != JointKind::Fixed {
+                    let a = Vector3::from(*uj.axis.xyz);
+                    let n = a.norm();
+                    if !n.is_finite() || n < 1e-12 {
+                        return Err(DualArmError::BadAxis {
+                            joint: uj.name.clone(),
+                            axis: *uj.axis.xyz,
+                        });
+                    }
+                    axis = a / n;
+                    if mass == 0.0 && i_in.iter().all(|x| *x == 0.0) {
+                        return Err(DualArmError::MissingInertial {
+                            link: ul.name.clone(),
+                            joint: uj.name.clone(),
+                        });
+                    }
+                    let (limited, lower, upper, effort, velocity) = limits(uj)?;
+                    dof = Some(joints.len());
+                    joints.push(Joint {
+                        name: uj.name.clone(),
+                        link: links.len(),
+                        kind,
+                        limited,
+                        lower,
+                        upper,
+                        effort,
+                        velocity,
+                        armature: 0.0,
+                    });
+                }
+                (
+                    kind,
+                    Some(new_index[link_idx[uj.parent.link.as_str()]]),
+                    uj.name.clone(),
+                    rpy_matrix(&uj.origin.rpy),
+                    Vector3::from(*uj.origin.xyz),
+                    axis,
+                    dof,
+                )
+            }
+        };
+        // Mass checks: negative never; zero allowed only for pure frames (no inertia).
+        let pure_frame = mass == 0.0 && i_in.iter().all(|x| *x == 0.0);
+        if !pure_frame {
+            if mass <= 0.0 {
+                return Err(DualArmError::NonPositiveMass {
+                    link: ul.name.clone(),
+                    mass,
+                });
+            }
+            check_inertia(&ul.name, &inertia)?;
+        }
+        links.push(Link {
+            name: ul.name.clone(),
+            parent,
+            joint_name,
+            kind,
+            origin_is_identity: origin_rot == Matrix3::identity(),
+            origin_rot,
+            origin_pos,
+            axis_kind: classify_axis(&axis),
+            axis,
+            support: match parent {
+                Some(p) => {
+                    let mut v = links[p].support.clone();
+                    v.push(links.len());
+                    v
+                }
+                None => vec![links.len()],
+            },
+            dof,
+            body: None,
+            mass,
+            com,
+            inertia,
+        });
+    }
+    Ok((links, joints))
+}
+
+/// A link's inertial element: mass, inertia as written (about the com, in the inertial frame),
+/// inertia rotated into the link frame, and the com in the link frame.
+struct Inertial {
+    mass: f64,
+    i_in: Matrix3<f64>,
+    inertia: Matrix3<f64>,
+    com: Vector3<f64>,
+}
+
+/// Reads and bounds-checks a link's `<inertial>` ([`URDF_MASS_MAX`], [`URDF_ORIGIN_MAX`]).
+fn inertial(ul: &urdf_rs::Link) -> Result<Inertial, DualArmError> {
+    let inert = &ul.inertial;
+    let mass = inert.mass.value;
+    let ii = &inert.inertia;
+    let i_in = Matrix3::new(
+        ii.ixx, ii.ixy, ii.ixz, ii.ixy, ii.iyy, ii.iyz, ii.ixz, ii.iyz, ii.izz,
+    );
+    let in_mass_range = |x: f64| x.is_finite() && x.abs() <= URDF_MASS_MAX;
+    let plausible = in_mass_range(mass)
+        && i_in.iter().all(|x| in_mass_range(*x))
+        && bounded3(&inert.origin.xyz, URDF_ORIGIN_MAX)
+        && bounded3(&inert.origin.rpy, URDF_ORIGIN_MAX);
+    if !plausible {
+        return Err(DualArmError::NonFiniteElement {
+            element: "link",
+            name: ul.name.clone(),
+            field: "inertial",
+        });
+    }
+    let r_in = rpy_matrix(&inert.origin.rpy);
+    Ok(Inertial {
+        mass,
+        i_in,
+        inertia: r_in * i_in * r_in.transpose(),
+        com: Vector3::from(*inert.origin.xyz),
+    })
+}
+
+/// A moving joint's `<limit>`: `(limited, lower, upper, effort, velocity)`, unlimited ones as
+/// infinities (URDF: 0 effort or velocity means not given).
+fn limits(uj: &urdf_rs::Joint) -> Result<(bool, f64, f64, f64, f64), DualArmError> {
+    let continuous = uj.joint_type == urdf_rs::JointType::Continuous;
+    let lim = &uj.limit;
+    if lim.lower.is_nan() || lim.upper.is_nan() {
+        return Err(DualArmError::BadLimits {
+            joint: uj.name.clone(),
+            reason: "NaN position limit".into(),
+        });
+    }
+    if !continuous && lim.lower > lim.upper {
+        return Err(DualArmError::BadLimits {
+            joint: uj.name.clone(),
+            reason: format!("lower {} > upper {}", lim.lower, lim.upper),
+        });
+    }
+    if lim.effort.is_nan() || lim.effort < 0.0 {
+        return Err(DualArmError::BadLimits {
+            joint: uj.name.clone(),
+            reason: format!("effort {}", lim.effort),
+        });
+    }
+    if lim.velocity.is_nan() || lim.velocity < 0.0 {
+        return Err(DualArmError::BadLimits {
+            joint: uj.name.clone(),
+            reason: format!("velocity {}", lim.velocity),
+        });
+    }
+    // URDF 1.0: lower = upper = 0 means "not given" only for continuous;
+    // a revolute joint with both zero would be locked: treat as unlimited.
+    let limited = !continuous && lim.lower < lim.upper;
+    let unlimited = |v: f64| if v == 0.0 { f64::INFINITY } else { v };
+    Ok((
+        limited,
+        if limited {
+            lim.lower
+        } else {
+            f64::NEG_INFINITY
+        },
+        if limited { lim.upper } else { f64::INFINITY },
+        unlimited(lim.effort),
+        unlimited(lim.velocity),
+    ))
+}
+
+/// Step 3: the rigid bodies of the dynamics: each dof's link plus its fixed descendants,
+/// inertia lumped about the moving link's origin in its frame (sets `Link::body`).
+fn lump_bodies(links: &mut [Link], joints: &[Joint]) -> Vec<Body> {
+    // Bodies: each dof's link plus its fixed descendants; lumped inertia about the
+    // moving link's origin in its frame.
+    let mut bodies: Vec<Body> = joints
+        .iter()
+        .map(|j| Body {
+            parent: None,
+            link: j.link,
+            mass: 0.0,
+            first_moment: Vector3::zeros(),
+            inertia_origin: Matrix3::zeros(),
+            com: Vector3::zeros(),
+            inertia_com: Matrix3::zeros(),
+        })
+        .collect();
+    // relative pose of each link in its body's frame
+    let mut rel: Vec<(Matrix3<f64>, Vector3<f64>)> =
+        vec![(Matrix3::identity(), Vector3::zeros()); links.len()];
+    for k in 0..links.len() {
+        let body = if let Some(d) = links[k].dof {
+            Some(d)
+        } else {
+            match links[k].parent {
+                Some(p) => {
+                    let (pr, pp) = rel[p];
+                    rel[k] = (pr * links[k].origin_rot, pp + pr * links[k].origin_pos);
+                    links[p].body
+                }
+                None => None,
+            }
+        };
+        links[k].body = body;
+        if let Some(d) = links[k].dof {
+            bodies[d].parent = links[k].parent.and_then(|p| links[p].body);
+        }
+        if let Some(b) = body {
+            let (r, t) = rel[k];
+            let l = &links[k];
+            let c = t + r * l.com; // link com in the body frame
+            let m = l.mass;
+            let i_c = r * l.inertia * r.transpose();
+            let bb = &mut bodies[b];
+            bb.mass += m;
+            bb.first_moment += m * c;
+            bb.inertia_origin += i_c + m * (Matrix3::identity() * c.dot(&c) - c * c.transpose());
+        }
+    }
+    for b in bodies.iter_mut() {
+        if b.mass > 0.0 {
+            let c = b.first_moment / b.mass;
+            b.com = c;
+            b.inertia_com =
+                b.inertia_origin - b.mass * (Matrix3::identity() * c.dot(&c) - c * c.transpose());
+        }
+    }
+    bodies
+}
+
+/// Step 4: the two arms: the dofs from the root to each TCP frame (on separate branches) and
+/// the dofs they share.
+fn arms(links: &[Link], tcp1: &str, tcp2: &str) -> Result<([Arm; 2], Vec<usize>), DualArmError> {
+    let find = |name: &str| -> Result<usize, DualArmError> {
+        links
+            .iter()
+            .position(|l| l.name == name)
+            .ok_or_else(|| DualArmError::FrameNotFound(name.to_string()))
+    };
+    let t1 = find(tcp1)?;
+    let t2 = find(tcp2)?;
+    if t1 == t2 {
+        return Err(DualArmError::BadArms(format!(
+            "both TCP frames are '{tcp1}'"
+        )));
+    }
+    let chain = |f: usize| -> (Vec<usize>, Vec<usize>) {
+        let mut dofs = Vec::new();
+        let mut lks = Vec::new();
+        let mut k = Some(f);
+        while let Some(i) = k {
+            lks.push(i);
+            if let Some(d) = links[i].dof {
+                dofs.push(d);
+            }
+            k = links[i].parent;
+        }
+        dofs.reverse();
+        (dofs, lks)
+    };
+    let (d1, l1) = chain(t1);
+    let (d2, l2) = chain(t2);
+    if l1.contains(&t2) || l2.contains(&t1) {
+        return Err(DualArmError::BadArms(format!(
+            "TCP frames '{tcp1}' and '{tcp2}' lie on one chain"
+        )));
+    }
+    let shared: Vec<usize> = d1.iter().copied().filter(|d| d2.contains(d)).collect();
+    Ok((
+        [Arm { tcp: t1, dofs: d1 }, Arm { tcp: t2, dofs: d2 }],
+        shared,
+    ))
+}
+
 /// A link on the cycle reached by walking up the parent joints from `start`.
 fn loop_link(
     parent_joint: &[Option<usize>],
     robot: &urdf_rs::Robot,
-    link_idx: &std::collections::HashMap<&str, usize>,
+    link_idx: &HashMap<&str, usize>,
     start: usize,
 ) -> usize {
     let mut seen = vec![false; parent_joint.len()];
@@ -326,326 +761,9 @@ impl Model {
 
     /// Builds the model from a parsed `urdf_rs::Robot`.
     pub fn from_urdf(robot: &urdf_rs::Robot, tcp1: &str, tcp2: &str) -> Result<Self, DualArmError> {
-        use std::collections::HashMap;
-        let mut link_idx: HashMap<&str, usize> = HashMap::new();
-        for (i, l) in robot.links.iter().enumerate() {
-            if link_idx.insert(l.name.as_str(), i).is_some() {
-                return Err(DualArmError::DuplicateName {
-                    element: "link",
-                    name: l.name.clone(),
-                });
-            }
-        }
-        let mut joint_names: HashMap<&str, ()> = HashMap::new();
-        // parent joint of each URDF link
-        let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
-        let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
-        for (ji, j) in robot.joints.iter().enumerate() {
-            if joint_names.insert(j.name.as_str(), ()).is_some() {
-                return Err(DualArmError::DuplicateName {
-                    element: "joint",
-                    name: j.name.clone(),
-                });
-            }
-            let p =
-                *link_idx
-                    .get(j.parent.link.as_str())
-                    .ok_or_else(|| DualArmError::MissingLink {
-                        joint: j.name.clone(),
-                        link: j.parent.link.clone(),
-                    })?;
-            let c =
-                *link_idx
-                    .get(j.child.link.as_str())
-                    .ok_or_else(|| DualArmError::MissingLink {
-                        joint: j.name.clone(),
-                        link: j.child.link.clone(),
-                    })?;
-            if p == c {
-                return Err(DualArmError::Loop {
-                    link: j.child.link.clone(),
-                });
-            }
-            if let Some(prev) = parent_joint[c] {
-                return Err(DualArmError::MultipleParents {
-                    link: j.child.link.clone(),
-                    first: robot.joints[prev].name.clone(),
-                    second: j.name.clone(),
-                });
-            }
-            parent_joint[c] = Some(ji);
-            children[p].push(ji);
-        }
-        if robot.links.is_empty() {
-            return Err(DualArmError::Root { found: Vec::new() });
-        }
-        let roots: Vec<usize> = (0..robot.links.len())
-            .filter(|&i| parent_joint[i].is_none())
-            .collect();
-        if roots.len() != 1 {
-            if roots.is_empty() {
-                // every link has a parent: walk up from any link until a link repeats
-                return Err(DualArmError::Loop {
-                    link: robot.links[loop_link(&parent_joint, robot, &link_idx, 0)]
-                        .name
-                        .clone(),
-                });
-            }
-            return Err(DualArmError::Root {
-                found: roots.iter().map(|&i| robot.links[i].name.clone()).collect(),
-            });
-        }
-        // Depth-first traversal from the root, children in URDF joint order.
-        let mut order: Vec<(usize, Option<usize>)> = Vec::new(); // (urdf link, joint)
-        let mut stack: Vec<(usize, Option<usize>)> = vec![(roots[0], None)];
-        let mut visited = vec![false; robot.links.len()];
-        while let Some((l, j)) = stack.pop() {
-            visited[l] = true;
-            order.push((l, j));
-            for &cj in children[l].iter().rev() {
-                let c = link_idx[robot.joints[cj].child.link.as_str()];
-                stack.push((c, Some(cj)));
-            }
-        }
-        if let Some(i) = visited.iter().position(|v| !v) {
-            // links not reachable from the root but all with parents: a detached loop
-            return Err(DualArmError::Loop {
-                link: robot.links[loop_link(&parent_joint, robot, &link_idx, i)]
-                    .name
-                    .clone(),
-            });
-        }
-        let mut new_index = vec![usize::MAX; robot.links.len()];
-        for (k, (l, _)) in order.iter().enumerate() {
-            new_index[*l] = k;
-        }
-
-        let mut links: Vec<Link> = Vec::with_capacity(order.len());
-        let mut joints: Vec<Joint> = Vec::new();
-        for (l, j) in order.iter() {
-            let ul = &robot.links[*l];
-            let inert = &ul.inertial;
-            let mass = inert.mass.value;
-            let ii = &inert.inertia;
-            let i_in = Matrix3::new(
-                ii.ixx, ii.ixy, ii.ixz, ii.ixy, ii.iyy, ii.iyz, ii.ixz, ii.iyz, ii.izz,
-            );
-            let in_mass_range = |x: f64| x.is_finite() && x.abs() <= URDF_MASS_MAX;
-            let plausible = in_mass_range(mass)
-                && i_in.iter().all(|x| in_mass_range(*x))
-                && bounded3(&inert.origin.xyz, URDF_ORIGIN_MAX)
-                && bounded3(&inert.origin.rpy, URDF_ORIGIN_MAX);
-            if !plausible {
-                return Err(DualArmError::NonFiniteElement {
-                    element: "link",
-                    name: ul.name.clone(),
-                    field: "inertial",
-                });
-            }
-            let r_in = rpy_matrix(&inert.origin.rpy);
-            let inertia = r_in * i_in * r_in.transpose();
-            let com = Vector3::from(*inert.origin.xyz);
-            let (kind, parent, joint_name, origin_rot, origin_pos, axis, dof) = match j {
-                None => (
-                    JointKind::Fixed,
-                    None,
-                    String::new(),
-                    Matrix3::identity(),
-                    Vector3::zeros(),
-                    Vector3::zeros(),
-                    None,
-                ),
-                Some(ji) => {
-                    let uj = &robot.joints[*ji];
-                    let kind = match uj.joint_type {
-                        urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
-                            JointKind::Revolute
-                        }
-                        urdf_rs::JointType::Prismatic => JointKind::Prismatic,
-                        urdf_rs::JointType::Fixed => JointKind::Fixed,
-                        ref other => {
-                            return Err(DualArmError::UnsupportedJointType {
-                                joint: uj.name.clone(),
-                                kind: format!("{other:?}").to_lowercase(),
-                            })
-                        }
-                    };
-                    if !bounded3(&uj.origin.xyz, URDF_ORIGIN_MAX)
-                        || !bounded3(&uj.origin.rpy, URDF_ORIGIN_MAX)
-                    {
-                        return Err(DualArmError::NonFiniteElement {
-                            element: "joint",
-                            name: uj.name.clone(),
-                            field: "origin",
-                        });
-                    }
-                    let mut axis = Vector3::zeros();
-                    let mut dof = None;
-                    if kind != JointKind::Fixed {
-                        let a = Vector3::from(*uj.axis.xyz);
-                        let n = a.norm();
-                        if !n.is_finite() || n < 1e-12 {
-                            return Err(DualArmError::BadAxis {
-                                joint: uj.name.clone(),
-                                axis: *uj.axis.xyz,
-                            });
-                        }
-                        axis = a / n;
-                        if mass == 0.0 && i_in.iter().all(|x| *x == 0.0) {
-                            return Err(DualArmError::MissingInertial {
-                                link: ul.name.clone(),
-                                joint: uj.name.clone(),
-                            });
-                        }
-                        let continuous = uj.joint_type == urdf_rs::JointType::Continuous;
-                        let lim = &uj.limit;
-                        if lim.lower.is_nan() || lim.upper.is_nan() {
-                            return Err(DualArmError::BadLimits {
-                                joint: uj.name.clone(),
-                                reason: "NaN position limit".into(),
-                            });
-                        }
-                        if !continuous && lim.lower > lim.upper {
-                            return Err(DualArmError::BadLimits {
-                                joint: uj.name.clone(),
-                                reason: format!("lower {} > upper {}", lim.lower, lim.upper),
-                            });
-                        }
-                        if lim.effort.is_nan() || lim.effort < 0.0 {
-                            return Err(DualArmError::BadLimits {
-                                joint: uj.name.clone(),
-                                reason: format!("effort {}", lim.effort),
-                            });
-                        }
-                        if lim.velocity.is_nan() || lim.velocity < 0.0 {
-                            return Err(DualArmError::BadLimits {
-                                joint: uj.name.clone(),
-                                reason: format!("velocity {}", lim.velocity),
-                            });
-                        }
-                        // URDF 1.0: lower = upper = 0 means "not given" only for continuous;
-                        // a revolute joint with both zero would be locked: treat as unlimited.
-                        let limited = !continuous && lim.lower < lim.upper;
-                        let unlimited = |v: f64| if v == 0.0 { f64::INFINITY } else { v };
-                        dof = Some(joints.len());
-                        joints.push(Joint {
-                            name: uj.name.clone(),
-                            link: links.len(),
-                            kind,
-                            limited,
-                            lower: if limited {
-                                lim.lower
-                            } else {
-                                f64::NEG_INFINITY
-                            },
-                            upper: if limited { lim.upper } else { f64::INFINITY },
-                            effort: unlimited(lim.effort),
-                            velocity: unlimited(lim.velocity),
-                            armature: 0.0,
-                        });
-                    }
-                    (
-                        kind,
-                        Some(new_index[link_idx[uj.parent.link.as_str()]]),
-                        uj.name.clone(),
-                        rpy_matrix(&uj.origin.rpy),
-                        Vector3::from(*uj.origin.xyz),
-                        axis,
-                        dof,
-                    )
-                }
-            };
-            // Mass checks: negative never; zero allowed only for pure frames (no inertia).
-            let pure_frame = mass == 0.0 && i_in.iter().all(|x| *x == 0.0);
-            if !pure_frame {
-                if mass <= 0.0 {
-                    return Err(DualArmError::NonPositiveMass {
-                        link: ul.name.clone(),
-                        mass,
-                    });
-                }
-                check_inertia(&ul.name, &inertia)?;
-            }
-            links.push(Link {
-                name: ul.name.clone(),
-                parent,
-                joint_name,
-                kind,
-                origin_is_identity: origin_rot == Matrix3::identity(),
-                origin_rot,
-                origin_pos,
-                axis_kind: classify_axis(&axis),
-                axis,
-                support: match parent {
-                    Some(p) => {
-                        let mut v = links[p].support.clone();
-                        v.push(links.len());
-                        v
-                    }
-                    None => vec![links.len()],
-                },
-                dof,
-                body: None,
-                mass,
-                com,
-                inertia,
-            });
-        }
-        // Bodies: each dof's link plus its fixed descendants; lumped inertia about the
-        // moving link's origin in its frame.
-        let mut bodies: Vec<Body> = joints
-            .iter()
-            .map(|j| Body {
-                parent: None,
-                link: j.link,
-                mass: 0.0,
-                first_moment: Vector3::zeros(),
-                inertia_origin: Matrix3::zeros(),
-                com: Vector3::zeros(),
-                inertia_com: Matrix3::zeros(),
-            })
-            .collect();
-        // relative pose of each link in its body's frame
-        let mut rel: Vec<(Matrix3<f64>, Vector3<f64>)> =
-            vec![(Matrix3::identity(), Vector3::zeros()); links.len()];
-        for k in 0..links.len() {
-            let body = if let Some(d) = links[k].dof {
-                Some(d)
-            } else {
-                match links[k].parent {
-                    Some(p) => {
-                        let (pr, pp) = rel[p];
-                        rel[k] = (pr * links[k].origin_rot, pp + pr * links[k].origin_pos);
-                        links[p].body
-                    }
-                    None => None,
-                }
-            };
-            links[k].body = body;
-            if let Some(d) = links[k].dof {
-                bodies[d].parent = links[k].parent.and_then(|p| links[p].body);
-            }
-            if let Some(b) = body {
-                let (r, t) = rel[k];
-                let l = &links[k];
-                let c = t + r * l.com; // link com in the body frame
-                let m = l.mass;
-                let i_c = r * l.inertia * r.transpose();
-                let bb = &mut bodies[b];
-                bb.mass += m;
-                bb.first_moment += m * c;
-                bb.inertia_origin +=
-                    i_c + m * (Matrix3::identity() * c.dot(&c) - c * c.transpose());
-            }
-        }
-        for b in bodies.iter_mut() {
-            if b.mass > 0.0 {
-                let c = b.first_moment / b.mass;
-                b.com = c;
-                b.inertia_com = b.inertia_origin
-                    - b.mass * (Matrix3::identity() * c.dot(&c) - c * c.transpose());
-            }
-        }
+        let tree = tree(robot)?;
+        let (mut links, joints) = links_and_joints(robot, &tree)?;
+        let bodies = lump_bodies(&mut links, &joints);
         // links whose poses the dynamics needs: the supports of the moving links
         let mut needed = vec![false; links.len()];
         for b in &bodies {
@@ -654,47 +772,13 @@ impl Model {
             }
         }
         let dynamics_links: Vec<usize> = (0..links.len()).filter(|&k| needed[k]).collect();
-        let find = |name: &str| -> Result<usize, DualArmError> {
-            links
-                .iter()
-                .position(|l| l.name == name)
-                .ok_or_else(|| DualArmError::FrameNotFound(name.to_string()))
-        };
-        let t1 = find(tcp1)?;
-        let t2 = find(tcp2)?;
-        if t1 == t2 {
-            return Err(DualArmError::BadArms(format!(
-                "both TCP frames are '{tcp1}'"
-            )));
-        }
-        let chain = |f: usize| -> (Vec<usize>, Vec<usize>) {
-            let mut dofs = Vec::new();
-            let mut lks = Vec::new();
-            let mut k = Some(f);
-            while let Some(i) = k {
-                lks.push(i);
-                if let Some(d) = links[i].dof {
-                    dofs.push(d);
-                }
-                k = links[i].parent;
-            }
-            dofs.reverse();
-            (dofs, lks)
-        };
-        let (d1, l1) = chain(t1);
-        let (d2, l2) = chain(t2);
-        if l1.contains(&t2) || l2.contains(&t1) {
-            return Err(DualArmError::BadArms(format!(
-                "TCP frames '{tcp1}' and '{tcp2}' lie on one chain"
-            )));
-        }
-        let shared: Vec<usize> = d1.iter().copied().filter(|d| d2.contains(d)).collect();
+        let (arms, shared) = arms(&links, tcp1, tcp2)?;
         Ok(Model {
             name: robot.name.clone(),
             links,
             joints,
             bodies,
-            arms: [Arm { tcp: t1, dofs: d1 }, Arm { tcp: t2, dofs: d2 }],
+            arms,
             shared_dofs: shared,
             dynamics_links,
             gravity: Vector3::new(0.0, 0.0, -9.81),
