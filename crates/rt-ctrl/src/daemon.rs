@@ -25,12 +25,11 @@ use crate::config::{Config, Mode};
 use crate::controller::{Controller, ControllerError, Events};
 use crate::ipc::{IceoryxPlant, IpcSettings, WaitMode};
 use crate::logger::{
-    EventKind, EventSample, LogError, LogSink, LogSummary, Logger, LoopStatsSample, Record,
-    ReferenceSample,
+    EventKind, EventSample, LogError, LogSink, LogSummary, Logger, Record, ReferenceSample,
 };
 use crate::pacing;
 use crate::plant::{Plant, PlantError};
-use crate::stats::{Histogram, Summary};
+use crate::stats::{LoopMeter, Summary};
 use crate::wire::{PlantCommand, PlantState};
 
 /// Why a run could not start or failed.
@@ -485,27 +484,17 @@ pub fn run_loop(
     } else {
         None
     };
-    let mut compute = Histogram::new();
-    let mut compute_win = Histogram::new();
-    let mut jitter = Histogram::new();
-    let mut jitter_win = Histogram::new();
-    let mut overruns = 0u64;
-    let mut overruns_win = 0u64;
-    let (mut overrun_run, mut overrun_run_max) = (0u64, 0u64);
+    let mut meter = LoopMeter::new(period_ns);
     let mut st = PlantState::default();
     let mut cmd = PlantCommand::default();
     let mut reference = ReferenceSample::default();
     let mut ticks = 0u64;
-    let mut err_sq = 0.0f64;
-    let mut err_n = 0u64;
-    let mut err_max = 0.0f64;
     let mut first_sim: Option<f64> = None;
     let mut last_sim = 0.0;
     let mut status = LoopStatus::default();
     lp.events.push_started();
     lp.flush_events();
     let mut t_start = Instant::now();
-    let mut deadline = pacing::now_ns() + period_ns;
     let mut silent_since: Option<Instant> = None;
     let mut silent_reported = false;
     // the last tick of a plant that runs `duration` seconds starts at duration - period
@@ -513,11 +502,7 @@ pub fn run_loop(
     let ended_by: EndReason;
     loop {
         if paced {
-            pacing::sleep_until(deadline);
-            let wake = pacing::now_ns();
-            let lat = wake.saturating_sub(deadline);
-            jitter.record(lat);
-            jitter_win.record(lat);
+            meter.sleep_to_deadline();
         }
         let timeout = if ticks == 0 {
             // in slices, so that a plant that dies while starting is noticed at once
@@ -544,7 +529,7 @@ pub fn run_loop(
                     }
                     if since.elapsed() < startup {
                         // keep waiting for the first state
-                        deadline = pacing::now_ns() + period_ns;
+                        meter.restart_deadlines();
                         continue;
                     }
                     ended_by = EndReason::StartupTimeout;
@@ -588,7 +573,7 @@ pub fn run_loop(
                     break;
                 }
                 if paced {
-                    deadline = pacing::now_ns() + period_ns;
+                    meter.restart_deadlines();
                 }
                 continue;
             }
@@ -622,9 +607,7 @@ pub fn run_loop(
             ended_by = EndReason::TransportError;
             break;
         }
-        let dt = t1 - t0;
-        compute.record(dt);
-        compute_win.record(dt);
+        meter.compute(t1 - t0);
         ticks += 1;
         let sim = if st.sim_time.is_finite() {
             st.sim_time
@@ -636,10 +619,7 @@ pub fn run_loop(
         lp.seq = st.seq;
         lp.sim_time = sim;
         if Mode::from_code(reference.mode).is_some_and(Mode::tracks_a_reference) {
-            let e = reference.tracking_error;
-            err_sq += e * e;
-            err_n += 1;
-            err_max = err_max.max(e);
+            meter.tracking(reference.tracking_error);
         }
         lp.log(Record::State(st));
         lp.log(Record::Command(cmd, sim));
@@ -648,25 +628,8 @@ pub fn run_loop(
             lp.flush_events();
         }
         if ticks.is_multiple_of(cfg.looping.stats_every_ticks) {
-            let c = compute_win.summary();
-            let j = jitter_win.summary();
-            lp.log(Record::LoopStats(LoopStatsSample {
-                seq: st.seq,
-                sim_time: sim,
-                ticks,
-                overruns: overruns_win,
-                compute_p50_us: c.p50_us,
-                compute_p99_us: c.p99_us,
-                compute_p999_us: c.p999_us,
-                compute_max_us: c.max_us,
-                jitter_p50_us: j.p50_us,
-                jitter_p99_us: j.p99_us,
-                jitter_p999_us: j.p999_us,
-                jitter_max_us: j.max_us,
-            }));
-            compute_win.reset();
-            jitter_win.reset();
-            overruns_win = 0;
+            let window = meter.window(st.seq, sim, ticks);
+            lp.log(Record::LoopStats(window));
         }
         if ticks.is_multiple_of(64) {
             status = LoopStatus {
@@ -683,27 +646,13 @@ pub fn run_loop(
         }
         if paced && ticks == 1 {
             // the first state arrived whenever the plant was up: deadlines start from here
-            deadline = pacing::now_ns() + period_ns;
-            jitter.reset();
-            jitter_win.reset();
+            meter.first_state();
         } else if paced {
-            let now = pacing::now_ns();
-            deadline += period_ns;
-            if now > deadline {
-                // finished after the next deadline: count and skip the missed periods
-                while deadline < now {
-                    deadline += period_ns;
-                    overruns += 1;
-                    overruns_win += 1;
-                    overrun_run += 1;
-                }
-                overrun_run_max = overrun_run_max.max(overrun_run);
-            } else {
-                overrun_run = 0;
-            }
+            meter.next_deadline();
         }
     }
     let wall_s = t_start.elapsed().as_secs_f64();
+    let (tracking_rms, tracking_max) = meter.tracking_rms_max();
     // teach mode: the refined skill is written on stop (off the loop, which has ended)
     let teach = ctrl.teach_status().map(|st| {
         let path = (!cfg.teach.save_path.is_empty()).then(|| PathBuf::from(&cfg.teach.save_path));
@@ -737,18 +686,14 @@ pub fn run_loop(
         ticks,
         ended_by,
         faults: lp.faults,
-        compute: compute.summary(),
-        jitter: jitter.summary(),
-        overruns,
-        overrun_run_max,
+        compute: meter.compute_summary(),
+        jitter: meter.jitter_summary(),
+        overruns: meter.overruns(),
+        overrun_run_max: meter.overrun_run_max(),
         wall_s,
         sim_s: first_sim.map_or(0.0, |f| last_sim - f + period_ns as f64 * 1e-9),
-        tracking_rms: if err_n > 0 {
-            (err_sq / err_n as f64).sqrt()
-        } else {
-            0.0
-        },
-        tracking_max: err_max,
+        tracking_rms,
+        tracking_max,
         plant_exit,
         log,
         realtime,
