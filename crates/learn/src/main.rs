@@ -20,7 +20,7 @@ use pbd_learn::evaluate::{evaluate, Evaluation, PoseError};
 use pbd_learn::pipeline::LearnSettings;
 use pbd_learn::synth::{generate, SynthSettings, TruthFile};
 use pbd_learn::{learn, read_demo, read_demo_dir, Demo, LearnError, Learned, Skill, Stage};
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -106,10 +106,11 @@ enum Command {
     },
 }
 
-/// Progress on stderr: redrawn bars on a terminal, one line per finished stage otherwise.
+/// Progress on stderr: an `indicatif` bar per stage on a terminal (redrawn in place), one line
+/// per finished stage otherwise (logs, CI).
 struct Progress {
     quiet: bool,
-    current: Option<Stage>,
+    current: Option<(Stage, indicatif::ProgressBar)>,
     start: Instant,
     tty: bool,
 }
@@ -129,29 +130,28 @@ impl Progress {
             }
             return;
         }
-        if self.current != Some(stage) {
-            if self.current.is_some() {
-                eprintln!();
+        if self.current.as_ref().map(|(s, _)| *s) != Some(stage) {
+            if let Some((_, bar)) = self.current.take() {
+                bar.finish();
             }
-            self.current = Some(stage);
+            let bar = indicatif::ProgressBar::new(total as u64).with_style(
+                indicatif::ProgressStyle::with_template(
+                    "{msg:<48} [{bar:30}] {pos}/{len}  {elapsed_precise}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                .progress_chars("#>."),
+            );
+            bar.set_message(stage.name());
+            self.current = Some((stage, bar));
         }
-        let width = 30;
-        let filled = (done * width)
-            .checked_div(total)
-            .unwrap_or(width)
-            .min(width);
-        eprint!(
-            "\r{:<48} [{}{}] {done}/{total}  {:5.2}s",
-            stage.name(),
-            "#".repeat(filled),
-            ".".repeat(width - filled),
-            self.start.elapsed().as_secs_f64()
-        );
-        let _ = std::io::stderr().flush();
+        if let Some((_, bar)) = &self.current {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        }
     }
     fn finish(&mut self) {
-        if !self.quiet && self.tty && self.current.is_some() {
-            eprintln!();
+        if let Some((_, bar)) = self.current.take() {
+            bar.finish();
         }
     }
 }
