@@ -77,6 +77,7 @@
 pub mod algorithms;
 pub mod control;
 pub mod coop;
+pub mod data;
 pub mod error;
 pub mod linalg;
 pub mod model;
