@@ -80,6 +80,16 @@ pub fn absolute_relative_near(arm1: &Pose, arm2: &Pose, q_a_hint: &Quat) -> Coop
     }
 }
 
+/// Eq. 1-5 on the branch of eq. 5 nearest `q_a_hint` ([`absolute_relative_near`]), or on the
+/// shortest-path branch without a hint ([`absolute_relative`]): the one place that choice is
+/// made.
+pub fn absolute_relative_branch(arm1: &Pose, arm2: &Pose, q_a_hint: Option<&Quat>) -> CoopPose {
+    match q_a_hint {
+        Some(hint) => absolute_relative_near(arm1, arm2, hint),
+        None => absolute_relative(arm1, arm2),
+    }
+}
+
 /// The exact inverse of [`absolute_relative`] and [`absolute_relative_near`]:
 /// `q1 = q_a * conj(q_r^(1/2))`, `q2 = q1 * q_r`, `p1,2 = p_a -/+ R_a p_r / 2`.
 pub fn arms_from_absolute_relative(c: &CoopPose) -> (Pose, Pose) {
@@ -335,10 +345,7 @@ pub(crate) fn coop_update(
     data.coop.jac6 = jac6;
     let c = &mut data.coop;
     let (a1, a2) = (&c.arm_pose[0], &c.arm_pose[1]);
-    let pose = match q_a_hint {
-        Some(hint) => absolute_relative_near(a1, a2, hint),
-        None => absolute_relative(a1, a2),
-    };
+    let pose = absolute_relative_branch(a1, a2, q_a_hint);
     c.geometry = CoopGeometry::from_pose(a1, a2, pose);
     c.t = c.geometry.velocity_map();
     c.t_inv = c.geometry.velocity_map_inverse();

@@ -93,9 +93,9 @@ pub use control::{
     singularity_avoidance_velocity, ControlGains, ControlInput, ControlReport, Damping, Reference,
 };
 pub use coop::{
-    absolute_relative, absolute_relative_near, arms_from_absolute_relative, cooperative_jacobians,
-    cooperative_state, cooperative_state_near, force_map, force_map_inverse, task_velocity,
-    CoopGeometry, CoopPose, Matrix12, Vector12,
+    absolute_relative, absolute_relative_branch, absolute_relative_near,
+    arms_from_absolute_relative, cooperative_jacobians, cooperative_state, cooperative_state_near,
+    force_map, force_map_inverse, task_velocity, CoopGeometry, CoopPose, Matrix12, Vector12,
 };
 pub use error::DualArmError;
 pub use model::{

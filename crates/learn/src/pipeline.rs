@@ -11,9 +11,7 @@ use crate::human::HandPointWeights;
 use crate::LearnError;
 use nalgebra::Vector3;
 use pbd_dmp::{BimanualDmp, DmpSettings};
-use pbd_dualarm::{
-    absolute_relative, absolute_relative_near, arms_from_absolute_relative, CoopPose, Pose,
-};
+use pbd_dualarm::{arms_from_absolute_relative, CoopPose, Pose};
 use pbd_quat::Quat;
 use serde::{Deserialize, Serialize};
 
@@ -306,10 +304,7 @@ fn interp(times: &[f64], y: &[f64], dim: usize, t: f64, out: &mut [f64]) {
 /// noise), or on the shortest-path branch without a reference. `q_r` is stored with the sign
 /// of its branch; `pbd_dualarm::arms_from_absolute_relative` inverts either exactly.
 pub fn coop_branch(arm1: &Pose, arm2: &Pose, reference: Option<&Quat>) -> CoopPose {
-    match reference {
-        Some(r) => absolute_relative_near(arm1, arm2, r),
-        None => absolute_relative(arm1, arm2),
-    }
+    pbd_dualarm::absolute_relative_branch(arm1, arm2, reference)
 }
 
 /// Makes the quaternions of a cooperative sequence sign-continuous.
