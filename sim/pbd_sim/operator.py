@@ -70,48 +70,14 @@ import math
 import mujoco
 import numpy as np
 
+from .quaternion import rotation_error
+
 #: human limits (per hand): the operator's output never exceeds them
 HUMAN_MAX_FORCE = 40.0  #: [N]
 HUMAN_MAX_MOMENT = 10.0  #: [N m]
 MAX_SPEED = 5.0  #: highest wanted speed a plan may ask for (relative to the truth path)
 
 ACTIONS = ("advance", "retreat", "pause")
-
-
-# --------------------------------------------------------------------------- quaternions
-def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product of (w, x, y, z) quaternions (broadcasts over leading axes)."""
-    aw, ax, ay, az = np.moveaxis(np.asarray(a, float), -1, 0)
-    bw, bx, by, bz = np.moveaxis(np.asarray(b, float), -1, 0)
-    return np.stack([aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw], axis=-1)
-
-
-def quat_conj(q: np.ndarray) -> np.ndarray:
-    q = np.array(q, float)
-    q[..., 1:] *= -1.0
-    return q
-
-
-def rotation_error(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``2 log(a conj(b))`` on the shortest path, as an axis-angle vector [rad] (world frame when
-    ``a`` and ``b`` are world orientations): the rotation that takes ``b`` to ``a``."""
-    aw, ax, ay, az = np.asarray(a, float).tolist()
-    bw, bx, by, bz = np.asarray(b, float).tolist()
-    bx, by, bz = -bx, -by, -bz  # conj(b)
-    w = aw * bw - ax * bx - ay * by - az * bz
-    x = aw * bx + ax * bw + ay * bz - az * by
-    y = aw * by - ax * bz + ay * bw + az * bx
-    z = aw * bz + ax * by - ay * bx + az * bw
-    if w < 0.0:
-        w, x, y, z = -w, -x, -y, -z
-    n = math.sqrt(x * x + y * y + z * z)
-    if n < 1e-12:
-        return np.array([2.0 * x, 2.0 * y, 2.0 * z])
-    ang = 2.0 * math.atan2(n, w)
-    return np.array([x, y, z]) * (ang / n)
 
 
 def _norm(v: np.ndarray) -> float:

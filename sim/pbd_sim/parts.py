@@ -14,13 +14,8 @@ import mujoco
 import numpy as np
 
 from . import ground_truth as gt
+from .quaternion import from_axis_angle
 from .scene import TUBE_A, TUBE_B, SceneParams, parts_spec
-
-
-def quat_from_axis_angle(axis, angle: float) -> np.ndarray:
-    q = np.zeros(4)
-    mujoco.mju_axisAngle2Quat(q, np.asarray(axis, float), float(angle))
-    return q
 
 
 @dataclasses.dataclass
@@ -92,7 +87,7 @@ def run_insertion(
     # B points down (its +z along world -z), tilted about world x
     q_down = np.array([0.0, 1.0, 0.0, 0.0])
     q_b = np.zeros(4)
-    mujoco.mju_mulQuat(q_b, quat_from_axis_angle([1, 0, 0], np.radians(tilt_deg)), q_down)
+    mujoco.mju_mulQuat(q_b, from_axis_angle([1, 0, 0], np.radians(tilt_deg)), q_down)
     start = a_mouth + np.array([0.0, lateral, 0.010])
     jadr = model.jnt_qposadr[model.joint(f"{TUBE_B}_free").id]
     data.qpos[jadr : jadr + 3] = start

@@ -61,6 +61,7 @@ import numpy as np
 
 from . import ground_truth as gt
 from . import scene
+from .quaternion import from_axis_angle
 from .scene import FIXTURE, FIXTURE_JOINT, FIXTURE_STIFFNESS_SOFT, TUBE_A, TUBE_B, FixtureParams, SceneParams
 from .wire import GRIPPER_CLOSED, GRIPPER_OPEN, JOINT_NAMES, LAYOUT_VERSION, N_JOINTS, PlantCommand, PlantState
 
@@ -109,10 +110,6 @@ class CommandError(ValueError):
     """A malformed command (NaN torque, bad gripper value, wrong layout version)."""
 
 
-def _quat_from_rot_y(angle: float) -> np.ndarray:
-    return np.array([math.cos(angle / 2), 0.0, math.sin(angle / 2), 0.0])
-
-
 @dataclasses.dataclass(frozen=True)
 class Hold:
     """Pose of a part's body frame relative to the TCP when held: the part's axis (z) along the
@@ -127,7 +124,7 @@ GRASP_FROM_END = 0.06
 
 
 def default_hold(length: float, grasp_from_end: float = GRASP_FROM_END) -> Hold:
-    q = _quat_from_rot_y(math.pi / 2)  # part z -> TCP x
+    q = from_axis_angle((0, 1, 0), math.pi / 2)  # part z -> TCP x
     return Hold(pos=(length - grasp_from_end, 0.0, 0.0), quat=tuple(q))
 
 
@@ -434,7 +431,7 @@ class Plant:
         r = sp.r_bore + sp.wall if arm == "left" else sp.r_b
         y = sp.table_pos[1] + (0.45 if arm == "left" else -0.45)
         p = np.array([sp.table_pos[0] + 0.1, y, sp.table_height + r + 0.0005])
-        return p, _quat_from_rot_y(math.pi / 2)
+        return p, from_axis_angle((0, 1, 0), math.pi / 2)
 
     # ----------------------------------------------------------- grippers
     def _close(self, arm: str) -> bool:

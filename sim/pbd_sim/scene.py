@@ -34,6 +34,8 @@ import math
 import mujoco
 import numpy as np
 
+from .quaternion import from_axis_angle, mul
+
 TIMESTEP = 0.0005
 
 #: body, site and geom-name conventions shared with the plant and the ground-truth queries
@@ -114,16 +116,6 @@ def _contact_kw(p: SceneParams) -> dict:
     )
 
 
-def _quat_z(theta: float) -> np.ndarray:
-    return np.array([math.cos(theta / 2), 0.0, 0.0, math.sin(theta / 2)])
-
-
-def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    out = np.zeros(4)
-    mujoco.mju_mulQuat(out, a, b)
-    return out
-
-
 def _ring(body, name: str, n: int, r_in: float, thickness: float, z0: float, z1: float, rgba, kw) -> None:
     """Ring of ``n`` boxes whose inner faces form a regular polygon of inscribed radius ``r_in``
     between heights ``z0 < z1`` (body frame). Neighbouring boxes overlap on the outside, so the
@@ -137,7 +129,7 @@ def _ring(body, name: str, n: int, r_in: float, thickness: float, z0: float, z1:
             type=mujoco.mjtGeom.mjGEOM_BOX,
             size=[0.5 * thickness, half_w, 0.5 * (z1 - z0)],
             pos=[rc * math.cos(th), rc * math.sin(th), 0.5 * (z0 + z1)],
-            quat=_quat_z(th),
+            quat=from_axis_angle((0, 0, 1), th),
             rgba=rgba,
             **kw,
         )
@@ -158,7 +150,7 @@ def _chamfer_ring(body, name: str, n: int, r_in: float, c: float, thickness: flo
             type=mujoco.mjtGeom.mjGEOM_BOX,
             size=[0.5 * thickness, half_w, 0.5 * c * math.sqrt(2.0)],
             pos=[r_c * math.cos(th), r_c * math.sin(th), z_c],
-            quat=_quat_mul(_quat_z(th), q_tilt),
+            quat=mul(from_axis_angle((0, 0, 1), th), q_tilt),
             rgba=rgba,
             **kw,
         )

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pbd_sim import scene, scripted
-from pbd_sim.operator import rotation_error
+from pbd_sim.quaternion import rotation_error
 from pbd_sim.plant import Plant, PlantConfig
 
 STIFFNESSES = (scene.FIXTURE_STIFFNESS_SOFT, scene.FIXTURE_STIFFNESS_STIFF)

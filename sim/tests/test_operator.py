@@ -17,10 +17,10 @@ from pbd_sim.operator import (
     TeachingOperator,
     TruthPath,
     parse_plan,
-    quat_mul,
-    rotation_error,
 )
 from pbd_sim.plant import Plant, PlantConfig
+from pbd_sim.quaternion import mul as quat_mul
+from pbd_sim.quaternion import rotation_error
 from pbd_sim.wire import PlantCommand
 
 learn = pytest.importorskip("pbd.learn")
