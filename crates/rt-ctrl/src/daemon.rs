@@ -348,6 +348,114 @@ fn ensure_parent(path: &Path) {
     }
 }
 
+/// The plant's silences: before the first state (start-up timeout, an exit at once), while
+/// running (the watchdog's report, a finished or lost plant, the idle exit).
+struct SilenceMonitor {
+    since: Option<Instant>,
+    reported: bool,
+    /// Silence that is reported to the watchdog (`timeout_ticks` periods).
+    timeout: Duration,
+    startup: Duration,
+    idle_exit_s: f64,
+    period_ns: u64,
+    watchdog_ticks: u64,
+}
+
+/// The loop's side of a wait without a state.
+struct Waiting<'a> {
+    ticks: u64,
+    /// The spawned plant has simulated its duration: its exit is the end of the run.
+    end_expected: bool,
+    status: &'a mut LoopStatus,
+    commands: &'a mut dyn Commands,
+}
+
+impl SilenceMonitor {
+    fn new(cfg: &Config) -> Self {
+        let period_ns = cfg.looping.period_us * 1000;
+        SilenceMonitor {
+            since: None,
+            reported: false,
+            timeout: Duration::from_nanos(period_ns * cfg.watchdog.timeout_ticks),
+            startup: Duration::from_secs_f64(cfg.looping.startup_timeout_s),
+            idle_exit_s: cfg.looping.idle_exit_s,
+            period_ns,
+            watchdog_ticks: cfg.watchdog.timeout_ticks,
+        }
+    }
+
+    /// A state arrived: the silence is over.
+    fn state_arrived(&mut self) {
+        self.since = None;
+        self.reported = false;
+    }
+
+    /// How long one receive waits: start-up in slices (a plant that dies while starting is
+    /// noticed at once), one period when paced, else the watchdog's silence.
+    fn wait(&self, ticks: u64, paced: bool) -> Duration {
+        if ticks == 0 {
+            self.startup.min(STARTUP_SLICE)
+        } else if paced {
+            Duration::from_nanos(self.period_ns)
+        } else {
+            self.timeout
+        }
+    }
+
+    /// No state within the wait: the reason the run ends, or `None` to wait on. Reports the
+    /// silence to the controller once (safe hold) and serves the control service meanwhile, so
+    /// status is current and a stop acts now, not when the plant resumes.
+    fn no_state(
+        &mut self,
+        w: Waiting<'_>,
+        child: Option<&mut PlantChild>,
+        lp: &mut Loop,
+        ctrl: &mut Controller,
+    ) -> Option<EndReason> {
+        let since = *self.since.get_or_insert_with(Instant::now);
+        if w.ticks == 0 {
+            if let Some(s) = child.and_then(|c| c.try_exit()) {
+                eprintln!("pbd-ctrl: the plant exited before its first state ({s})");
+                lp.events
+                    .push(EventKind::PlantLost, s.code().unwrap_or(-1) as f64);
+                lp.flush_events();
+                return Some(EndReason::PlantExitedAtStart);
+            }
+            return (since.elapsed() >= self.startup).then_some(EndReason::StartupTimeout);
+        }
+        if let Some(c) = child {
+            if w.end_expected {
+                if c.wait_exit(Duration::from_secs(20)).is_some() {
+                    return Some(EndReason::PlantFinished);
+                }
+            } else if let Some(s) = c.try_exit() {
+                if s.success() {
+                    return Some(EndReason::PlantFinished);
+                }
+                lp.events
+                    .push(EventKind::PlantLost, s.code().unwrap_or(-1) as f64);
+                ctrl.plant_silent(self.watchdog_ticks, &mut lp.events);
+                lp.flush_events();
+                return Some(EndReason::PlantLost);
+            }
+        }
+        if !self.reported && since.elapsed() >= self.timeout {
+            self.reported = true;
+            let n = since.elapsed().as_nanos() as u64 / self.period_ns.max(1);
+            ctrl.plant_silent(n, &mut lp.events);
+            lp.flush_events();
+        }
+        if self.idle_exit_s > 0.0 && since.elapsed().as_secs_f64() >= self.idle_exit_s {
+            return Some(EndReason::IdleTimeout);
+        }
+        w.status.faults = lp.faults;
+        if lp.serve(w.commands, ctrl, w.status) {
+            return Some(EndReason::StopRequest);
+        }
+        None
+    }
+}
+
 struct Loop {
     sink: Option<LogSink>,
     events: Events,
@@ -465,9 +573,7 @@ pub fn run_loop(
         sim_time: 0.0,
     };
     let period_ns = cfg.looping.period_us * 1000;
-    let silence = Duration::from_nanos(period_ns * cfg.watchdog.timeout_ticks);
-    let startup = Duration::from_secs_f64(cfg.looping.startup_timeout_s);
-    let idle_exit = cfg.looping.idle_exit_s;
+    let mut silence = SilenceMonitor::new(cfg);
     let paced = cfg.looping.paced;
     if cfg.looping.cpu >= 0 && !pacing::set_affinity(cfg.looping.cpu as usize, false) {
         eprintln!(
@@ -495,8 +601,6 @@ pub fn run_loop(
     lp.events.push_started();
     lp.flush_events();
     let mut t_start = Instant::now();
-    let mut silent_since: Option<Instant> = None;
-    let mut silent_reported = false;
     // the last tick of a plant that runs `duration` seconds starts at duration - period
     let end_sim = cfg.plant.duration - 1.5 * period_ns as f64 * 1e-9;
     let ended_by: EndReason;
@@ -504,78 +608,28 @@ pub fn run_loop(
         if paced {
             meter.sleep_to_deadline();
         }
-        let timeout = if ticks == 0 {
-            // in slices, so that a plant that dies while starting is noticed at once
-            startup.min(STARTUP_SLICE)
-        } else if paced {
-            Duration::from_nanos(period_ns)
-        } else {
-            silence
-        };
-        match plant.recv_state(&mut st, timeout) {
+        match plant.recv_state(&mut st, silence.wait(ticks, paced)) {
             Ok(true) => {}
             Ok(false) => {
-                // silent plant
-                let now = Instant::now();
-                let since = *silent_since.get_or_insert(now);
-                if ticks == 0 {
-                    if let Some(s) = child.as_deref_mut().and_then(|c| c.try_exit()) {
-                        eprintln!("pbd-ctrl: the plant exited before its first state ({s})");
-                        lp.events
-                            .push(EventKind::PlantLost, s.code().unwrap_or(-1) as f64);
-                        lp.flush_events();
-                        ended_by = EndReason::PlantExitedAtStart;
+                let end_expected = child.is_some() && last_sim >= end_sim;
+                let waiting = Waiting {
+                    ticks,
+                    end_expected,
+                    status: &mut status,
+                    commands: &mut *commands,
+                };
+                match silence.no_state(waiting, child.as_deref_mut(), &mut lp, ctrl) {
+                    Some(reason) => {
+                        ended_by = reason;
                         break;
                     }
-                    if since.elapsed() < startup {
-                        // keep waiting for the first state
-                        meter.restart_deadlines();
+                    None => {
+                        if paced || ticks == 0 {
+                            meter.restart_deadlines();
+                        }
                         continue;
                     }
-                    ended_by = EndReason::StartupTimeout;
-                    break;
                 }
-                let expected_end = child.is_some() && last_sim >= end_sim;
-                if let Some(c) = child.as_deref_mut() {
-                    if expected_end {
-                        if c.wait_exit(Duration::from_secs(20)).is_some() {
-                            ended_by = EndReason::PlantFinished;
-                            break;
-                        }
-                    } else if let Some(s) = c.try_exit() {
-                        if s.success() {
-                            ended_by = EndReason::PlantFinished;
-                            break;
-                        }
-                        lp.events
-                            .push(EventKind::PlantLost, s.code().unwrap_or(-1) as f64);
-                        ctrl.plant_silent(cfg.watchdog.timeout_ticks, &mut lp.events);
-                        lp.flush_events();
-                        ended_by = EndReason::PlantLost;
-                        break;
-                    }
-                }
-                if !silent_reported && since.elapsed() >= silence {
-                    silent_reported = true;
-                    let n = since.elapsed().as_nanos() as u64 / period_ns.max(1);
-                    ctrl.plant_silent(n, &mut lp.events);
-                    lp.flush_events();
-                }
-                if idle_exit > 0.0 && since.elapsed().as_secs_f64() >= idle_exit {
-                    ended_by = EndReason::IdleTimeout;
-                    break;
-                }
-                // the control service while the plant is silent: status (safe hold) is
-                // current and a stop acts now, not when the plant resumes
-                status.faults = lp.faults;
-                if lp.serve(commands, ctrl, &status) {
-                    ended_by = EndReason::StopRequest;
-                    break;
-                }
-                if paced {
-                    meter.restart_deadlines();
-                }
-                continue;
             }
             Err(PlantError::Interrupted) => {
                 ended_by = EndReason::Signal;
@@ -593,8 +647,7 @@ pub fn run_loop(
                 break;
             }
         }
-        silent_since = None;
-        silent_reported = false;
+        silence.state_arrived();
         if ticks == 0 {
             // wall time counts from the first state (not the plant's start-up)
             t_start = Instant::now();
