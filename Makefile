@@ -53,12 +53,20 @@ py-test: develop
 test: lint rust-test py-test wheel-check fuzz-smoke
 
 # The wheel as a user gets it: built, installed with plain pip into a fresh venv outside the
-# repository, and the README's Python snippets run there (nothing may need the source tree).
+# repository, and the README's Python snippets run there with the repository hidden (nothing may
+# need the source tree).
 WHEEL_VENV := $(or $(TMPDIR),/tmp)/pbd-wheel-check
 wheel-check: wheel
 	rm -rf $(WHEEL_VENV) && python3 -m venv $(WHEEL_VENV)
 	$(WHEEL_VENV)/bin/python -m pip install --quiet --force-reinstall dist/pbd_bimanual-*.whl
-	cd $(WHEEL_VENV) && env -u VIRTUAL_ENV -u PYTHONPATH $(WHEEL_VENV)/bin/python $(CURDIR)/tests/snippets.py $(CURDIR)/README.md
+	cp README.md tests/snippets.py $(WHEEL_VENV)/
+	# the repository (build tree included) is hidden under an empty tmpfs while the snippets run
+	cd $(WHEEL_VENV) && if unshare -m --propagation private true 2>/dev/null; then \
+		unshare -m --propagation private sh -c 'mount -t tmpfs none "$(CURDIR)" && test ! -e "$(CURDIR)/Makefile" && echo "wheel-check: $(CURDIR) hidden" && exec env -u VIRTUAL_ENV -u PYTHONPATH ./bin/python snippets.py README.md'; \
+	else \
+		echo "wheel-check: no mount namespace here, the build tree stays visible"; \
+		env -u VIRTUAL_ENV -u PYTHONPATH ./bin/python snippets.py README.md; \
+	fi
 
 # Fuzzing (cargo-fuzz on the nightly toolchain, installed into .tools): every file format and the
 # control-service request, fuzz/fuzz_targets/. New inputs go to out/fuzz/<target>; the seeds in
