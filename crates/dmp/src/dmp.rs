@@ -111,6 +111,96 @@ fn basis_for(s: &DmpSettings) -> Result<RbfBasis, DmpError> {
     RbfBasis::new(s.n_basis, s.alpha_x, s.basis_overlap)
 }
 
+/// The part of [`Dmp::fit`] that depends only on the settings and the sample times: the basis
+/// and the factorised regressions of both directions (eq. 11-15). Fitting many paths on the
+/// same time grid (the teaching worker re-encodes the blended path at every turn,
+/// docs/teaching.md) builds it once.
+pub struct DmpFitter {
+    settings: DmpSettings,
+    times: Vec<f64>,
+    reversed_times: Vec<f64>,
+    tau: f64,
+    basis: RbfBasis,
+    regression: PhaseRegression,
+    /// `None`: the grid is symmetric in time and the reverse demo uses `regression`.
+    reverse_regression: Option<PhaseRegression>,
+}
+
+impl DmpFitter {
+    /// `times` strictly increasing (possibly non-uniform); `tau` is their span.
+    pub fn new(settings: DmpSettings, times: &[f64]) -> Result<Self, DmpError> {
+        settings.validate()?;
+        check_times(times)?;
+        let basis = basis_for(&settings)?;
+        let (t0, t1) = (times[0], times[times.len() - 1]);
+        let tau = t1 - t0;
+        let phases = |ts: &[f64]| -> Vec<f64> {
+            ts.iter()
+                .map(|t| (-settings.alpha_x * (t - t0) / tau).exp())
+                .collect()
+        };
+        let regression =
+            PhaseRegression::new(&basis, &phases(times), true, settings.regularization)?;
+        // the reverse demo: samples in reverse order at times t0 + t1 - t_{K-1-k}
+        let reversed_times: Vec<f64> = times.iter().rev().map(|t| t0 + t1 - t).collect();
+        let symmetric_grid = reversed_times
+            .iter()
+            .zip(times)
+            .all(|(a, b)| (a - b).abs() <= 1e-12 * tau);
+        let reverse_regression = if symmetric_grid {
+            None
+        } else {
+            Some(PhaseRegression::new(
+                &basis,
+                &phases(&reversed_times),
+                true,
+                settings.regularization,
+            )?)
+        };
+        Ok(DmpFitter {
+            settings,
+            times: times.to_vec(),
+            reversed_times,
+            tau,
+            basis,
+            regression,
+            reverse_regression,
+        })
+    }
+
+    /// Fits both directions to `samples` (one per time of [`DmpFitter::new`]).
+    pub fn fit<S: TransformationSystem>(&self, samples: &[S::Sample]) -> Result<Dmp<S>, DmpError> {
+        check_len("samples", self.times.len(), samples.len())?;
+        let forward_samples: Vec<&S::Sample> = samples.iter().collect();
+        let forward = S::fit(
+            &FitContext {
+                settings: &self.settings,
+                times: &self.times,
+                tau: self.tau,
+                regression: &self.regression,
+            },
+            &forward_samples,
+        )?;
+        let reversed_samples: Vec<&S::Sample> = samples.iter().rev().collect();
+        let reverse = S::fit(
+            &FitContext {
+                settings: &self.settings,
+                times: &self.reversed_times,
+                tau: self.tau,
+                regression: self.reverse_regression.as_ref().unwrap_or(&self.regression),
+            },
+            &reversed_samples,
+        )?;
+        Ok(Dmp {
+            settings: self.settings,
+            tau: self.tau,
+            forward,
+            reverse,
+            basis: self.basis.clone(),
+        })
+    }
+}
+
 /// The integration state of a [`Dmp`] (the "data" of the model/data split): allocated once
 /// by [`Dmp::start_state`], then stepped without allocation.
 #[derive(Debug, Clone, PartialEq)]
@@ -170,62 +260,7 @@ impl<S: TransformationSystem> Dmp<S> {
         times: &[f64],
         samples: &[S::Sample],
     ) -> Result<Self, DmpError> {
-        settings.validate()?;
-        check_times(times)?;
-        check_len("samples", times.len(), samples.len())?;
-        let basis = basis_for(&settings)?;
-        let (t0, t1) = (times[0], times[times.len() - 1]);
-        let tau = t1 - t0;
-        let phases: Vec<f64> = times
-            .iter()
-            .map(|t| (-settings.alpha_x * (t - t0) / tau).exp())
-            .collect();
-        let regression = PhaseRegression::new(&basis, &phases, true, settings.regularization)?;
-        let forward_samples: Vec<&S::Sample> = samples.iter().collect();
-        let forward = S::fit(
-            &FitContext {
-                settings: &settings,
-                times,
-                tau,
-                regression: &regression,
-            },
-            &forward_samples,
-        )?;
-        // The reverse demo: samples in reverse order at times t0 + t1 - t_{K-1-k}.
-        let reversed_times: Vec<f64> = times.iter().rev().map(|t| t0 + t1 - t).collect();
-        let reversed_samples: Vec<&S::Sample> = samples.iter().rev().collect();
-        let symmetric_grid = reversed_times
-            .iter()
-            .zip(times)
-            .all(|(a, b)| (a - b).abs() <= 1e-12 * tau);
-        let reverse_regression;
-        let regression_r = if symmetric_grid {
-            &regression
-        } else {
-            let phases_r: Vec<f64> = reversed_times
-                .iter()
-                .map(|t| (-settings.alpha_x * (t - t0) / tau).exp())
-                .collect();
-            reverse_regression =
-                PhaseRegression::new(&basis, &phases_r, true, settings.regularization)?;
-            &reverse_regression
-        };
-        let reverse = S::fit(
-            &FitContext {
-                settings: &settings,
-                times: &reversed_times,
-                tau,
-                regression: regression_r,
-            },
-            &reversed_samples,
-        )?;
-        Ok(Self {
-            settings,
-            tau,
-            forward,
-            reverse,
-            basis,
-        })
+        DmpFitter::new(settings, times)?.fit(samples)
     }
 
     pub fn settings(&self) -> &DmpSettings {

@@ -41,7 +41,7 @@ mod settings;
 mod system;
 
 pub use basis::{PhaseRegression, RbfBasis};
-pub use dmp::{Direction, Dmp, DmpState, FORMAT_VERSION};
+pub use dmp::{Direction, Dmp, DmpFitter, DmpState, FORMAT_VERSION};
 pub use encoder::PhaseSignal;
 pub use error::DmpError;
 pub use settings::{DmpSettings, MAX_BASIS};

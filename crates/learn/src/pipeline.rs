@@ -10,7 +10,7 @@ use crate::format::{Demo, HAND_VALUES_PER_SAMPLE};
 use crate::human::HandPointWeights;
 use crate::LearnError;
 use nalgebra::Vector3;
-use pbd_dmp::{BimanualDmp, DmpSettings};
+use pbd_dmp::{BimanualDmp, DmpFitter, DmpSettings};
 use pbd_dualarm::{arms_from_absolute_relative, CoopPose, Pose};
 use pbd_quat::Quat;
 use serde::{Deserialize, Serialize};
@@ -1032,6 +1032,11 @@ pub fn encode_path(
     times: &[f64],
     coop: &[CoopPose],
 ) -> Result<BimanualDmp, LearnError> {
+    encode_path_with(&DmpFitter::new(settings, times)?, coop)
+}
+
+/// [`encode_path`] on the time grid `fitter` was built for (its basis and regressions reused).
+pub fn encode_path_with(fitter: &DmpFitter, coop: &[CoopPose]) -> Result<BimanualDmp, LearnError> {
     let samples: Vec<_> = coop
         .iter()
         .map(|c| {
@@ -1041,7 +1046,7 @@ pub fn encode_path(
             )
         })
         .collect();
-    Ok(BimanualDmp::fit(settings, times, &samples)?)
+    Ok(fitter.fit(&samples)?)
 }
 
 /// The DMP's state as a cooperative pose.

@@ -10,9 +10,10 @@ use crate::pipeline::dmp_pose;
 use crate::skill::Skill;
 use crate::LearnError;
 use nalgebra::Vector3;
-use pbd_dmp::{BimanualDmp, DmpSettings, PhaseSignal};
+use pbd_dmp::{BimanualDmp, DmpFitter, DmpSettings, PhaseSignal};
 use pbd_dualarm::{absolute_relative_near, arms_from_absolute_relative, CoopPose, Pose};
 use pbd_quat::{rotation_error, Quat};
+use std::ops::Range;
 
 /// A recorded `nu` below this is no forward stroke (a stop or a backward stroke: corrections,
 /// not a speed to play back).
@@ -107,6 +108,12 @@ impl NominalPath {
         crate::pipeline::encode_path(*settings, &self.times, &self.poses)
     }
 
+    /// [`NominalPath::encode`] with a fitter built for this path's times (the times do not
+    /// change when a blend moves the poses).
+    pub fn encode_with(&self, fitter: &DmpFitter) -> Result<BimanualDmp, LearnError> {
+        crate::pipeline::encode_path_with(fitter, &self.poses)
+    }
+
     /// Blends the recorded poses (index, pose) into the path (eq. 19-20) with weight `zeta`;
     /// a sample recorded twice counts with its last pose. Where a contiguous recorded stretch
     /// ends inside the path, its correction there (each arm's shift and turn) carries on past
@@ -116,8 +123,13 @@ impl NominalPath {
     /// instead of heading for the walls. Samples of other stretches are not touched by that.
     /// The path's start is pinned: the weight ramps up from 0 over its first `extend` samples
     /// (the skill starts where its initial configuration puts the robot). Returns how many
-    /// samples changed.
-    pub fn blend_in(&mut self, recorded: &[(usize, CoopPose)], zeta: f64, extend: usize) -> usize {
+    /// range of samples that changed (empty when none did).
+    pub fn blend_in(
+        &mut self,
+        recorded: &[(usize, CoopPose)],
+        zeta: f64,
+        extend: usize,
+    ) -> Range<usize> {
         let n = self.poses.len();
         let mut last: Vec<Option<CoopPose>> = vec![None; n];
         for (k, pose) in recorded {
@@ -129,11 +141,12 @@ impl NominalPath {
         // the start pose stays (the robot starts there, in the configuration chosen for it):
         // the weight ramps up over the first `extend` samples
         let pin = |k: usize| (k as f64 / extend.max(1) as f64).min(1.0);
-        let mut changed = 0;
+        let mut changed = n..0;
+        let mut mark = |k: usize| changed = changed.start.min(k)..changed.end.max(k + 1);
         for k in 0..n {
             if let Some(pose) = &last[k] {
                 self.poses[k] = blend(&self.poses[k], pose, zeta * pin(k));
-                changed += 1;
+                mark(k);
             }
         }
         // carry each stretch's end corrections past its ends
@@ -165,11 +178,15 @@ impl NominalPath {
                     }
                     let j = j as usize;
                     self.poses[j] = apply_correction(&self.poses[j], &c1, &c2, weight(d) * pin(j));
-                    changed += 1;
+                    mark(j);
                 }
             }
         }
-        changed
+        if changed.is_empty() {
+            0..0
+        } else {
+            changed
+        }
     }
 }
 
@@ -213,49 +230,81 @@ pub fn phase_index(x: f64, alpha_x: f64, n: usize) -> usize {
 /// it at the end of the path: an operator can push through a pause. A path that never moves
 /// that far gets zeros (no push moves it).
 pub fn tangents(poses: &[CoopPose], min_step: [f64; 2]) -> Vec<[f64; 12]> {
-    let n = poses.len();
-    let pos = |c: &CoopPose| [c.p_a.x, c.p_a.y, c.p_a.z, c.p_r.x, c.p_r.y, c.p_r.z];
-    let rot = |a: &CoopPose, b: &CoopPose| {
-        let wa = rotation_error(&b.q_a, &a.q_a);
-        let wr = rotation_error(&b.q_r, &a.q_r);
-        [wa.x, wa.y, wa.z, wr.x, wr.y, wr.z]
-    };
-    let chord = |k: usize, which: usize| -> [f64; 6] {
-        let d = |j: usize| -> [f64; 6] {
-            if which == 0 {
-                let (a, b) = (pos(&poses[k]), pos(&poses[j]));
-                std::array::from_fn(|i| b[i] - a[i])
-            } else {
-                rot(&poses[k], &poses[j])
-            }
+    PathTangents::new(poses, min_step).dirs
+}
+
+/// [`tangents`] kept up to date as the path changes: each sample remembers which samples its
+/// chords read, so after a blend only the samples whose chords read a changed one are
+/// computed again (the teaching worker's re-encode, docs/teaching.md).
+#[derive(Debug, Clone)]
+pub struct PathTangents {
+    /// Per sample: `[t; s]` as [`tangents`] returns them.
+    pub dirs: Vec<[f64; 12]>,
+    /// Per sample and chord (`t`, `s`): the samples its search read (inclusive).
+    reads: Vec<[(usize, usize); 2]>,
+    min_step: [f64; 2],
+}
+
+impl PathTangents {
+    pub fn new(poses: &[CoopPose], min_step: [f64; 2]) -> Self {
+        let n = poses.len();
+        let mut t = PathTangents {
+            dirs: vec![[0.0; 12]; n],
+            reads: vec![[(0, 0); 2]; n],
+            min_step,
         };
-        let norm = |v: &[f64; 6]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let found = (k + 1..n)
-            .map(&d)
-            .find(|v| norm(v) >= min_step[which])
-            .or_else(|| {
-                (0..k)
-                    .rev()
-                    .map(|j| d(j).map(|x| -x))
-                    .find(|v| norm(v) >= min_step[which])
-            });
-        match found {
-            Some(v) => {
+        for k in 0..n {
+            t.compute(poses, k);
+        }
+        t
+    }
+
+    /// Brings the directions up to date after the samples in `changed` moved (`poses` has the
+    /// same length as at [`PathTangents::new`]).
+    pub fn update(&mut self, poses: &[CoopPose], changed: Range<usize>) {
+        if changed.is_empty() {
+            return;
+        }
+        for k in 0..poses.len().min(self.dirs.len()) {
+            let touched = |&(lo, hi): &(usize, usize)| lo < changed.end && hi >= changed.start;
+            if self.reads[k].iter().any(touched) {
+                self.compute(poses, k);
+            }
+        }
+    }
+
+    fn compute(&mut self, poses: &[CoopPose], k: usize) {
+        let n = poses.len();
+        let pos = |c: &CoopPose| [c.p_a.x, c.p_a.y, c.p_a.z, c.p_r.x, c.p_r.y, c.p_r.z];
+        for which in 0..2 {
+            let d = |j: usize| -> [f64; 6] {
+                if which == 0 {
+                    let (a, b) = (pos(&poses[k]), pos(&poses[j]));
+                    std::array::from_fn(|i| b[i] - a[i])
+                } else {
+                    let wa = rotation_error(&poses[j].q_a, &poses[k].q_a);
+                    let wr = rotation_error(&poses[j].q_r, &poses[k].q_r);
+                    [wa.x, wa.y, wa.z, wr.x, wr.y, wr.z]
+                }
+            };
+            let norm = |v: &[f64; 6]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let far = |v: &[f64; 6]| norm(v) >= self.min_step[which];
+            // ahead of the sample, else behind it (the path's end), else nothing moves
+            let (found, reads) = match (k + 1..n).map(|j| (j, d(j))).find(|(_, v)| far(v)) {
+                Some((j, v)) => (Some(v), (k, j)),
+                None => match (0..k).rev().map(|j| (j, d(j))).find(|(_, v)| far(v)) {
+                    Some((j, v)) => (Some(v.map(|x| -x)), (j, n - 1)),
+                    None => (None, (0, n - 1)),
+                },
+            };
+            let dir = found.map_or([0.0; 6], |v| {
                 let l = norm(&v);
                 v.map(|x| x / l)
-            }
-            None => [0.0; 6],
+            });
+            self.dirs[k][6 * which..6 * which + 6].copy_from_slice(&dir);
+            self.reads[k][which] = reads;
         }
-    };
-    (0..n)
-        .map(|k| {
-            let (t, s) = (chord(k, 0), chord(k, 1));
-            let mut out = [0.0; 12];
-            out[..6].copy_from_slice(&t);
-            out[6..].copy_from_slice(&s);
-            out
-        })
-        .collect()
+    }
 }
 
 /// Settings of [`StiffnessEstimator`].
@@ -804,6 +853,41 @@ mod tests {
     }
 
     #[test]
+    fn updated_tangents_equal_tangents_computed_afresh() {
+        // a path with pauses in position and in rotation, blended twice: after each blend the
+        // updated directions are those of the new path computed from scratch
+        let mut poses = Vec::new();
+        for k in 0..120 {
+            let s = (k as f64 / 20.0).floor() * 0.02 + if k % 40 < 20 { 0.0 } else { 0.001 };
+            poses.push(pose(0.4 + s, 0.01 * (k / 7) as f64));
+        }
+        let mut path = NominalPath {
+            times: (0..120).map(|k| k as f64 * 0.01).collect(),
+            phases: vec![1.0; 120],
+            poses,
+        };
+        let step = [0.015, 0.02];
+        let mut t = PathTangents::new(&path.poses, step);
+        for (stretch, dz) in [(30..50, 0.02), (100..118, -0.03)] {
+            let rec: Vec<(usize, CoopPose)> = stretch
+                .map(|k| {
+                    let mut p = path.poses[k];
+                    p.p_r.z += dz;
+                    p.q_r = Quat::from_axis_angle(&Vector3::y(), 0.2).unwrap() * p.q_r;
+                    (k, p)
+                })
+                .collect();
+            let changed = path.blend_in(&rec, 0.8, 4);
+            assert!(!changed.is_empty());
+            t.update(&path.poses, changed);
+            assert_eq!(t.dirs, tangents(&path.poses, step));
+        }
+        // nothing changed: nothing to do
+        let before = t.dirs.clone();
+        t.update(&path.poses, 0..0);
+        assert_eq!(t.dirs, before);
+    }
+    #[test]
     fn estimator_recovers_a_spring_and_its_contact_point() {
         let mut e = StiffnessEstimator::new(EstimatorSettings::default()).unwrap();
         let p0 = Vector3::new(0.5, 0.0, 0.9);
@@ -856,7 +940,7 @@ mod tests {
             })
             .collect();
         // the stretch, 8 samples past each end
-        assert_eq!(path.blend_in(&rec, 0.8, 4), 26);
+        assert_eq!(path.blend_in(&rec, 0.8, 4), 2..28);
         let dz = |k: usize| path.poses[k].p_a.z - poses[k].p_a.z;
         for k in 6..=23 {
             // the stretch, and its end corrections carried on for 4 samples both ways

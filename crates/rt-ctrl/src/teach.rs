@@ -37,10 +37,10 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use nalgebra::Vector3;
-use pbd_dmp::{BimanualDmp, BimanualSystem, DmpState};
+use pbd_dmp::{BimanualDmp, BimanualSystem, DmpFitter, DmpState};
 use pbd_dualarm::{CoopPose, Data, Model, Pose, Vector12};
 use pbd_learn::refine::{
-    phase_index, refined_skill, tangents, EstimatorSettings, NominalPath, Profiles,
+    phase_index, refined_skill, EstimatorSettings, NominalPath, PathTangents, Profiles,
     StiffnessEstimator,
 };
 use pbd_learn::Skill;
@@ -181,7 +181,9 @@ impl Teach {
             Skill::load(std::path::Path::new(&cfg.skill)).map_err(|e| err(e.to_string()))?;
         let path =
             NominalPath::sample(&skill.dmp, cfg.sample_rate).map_err(|e| err(e.to_string()))?;
-        let t = tangents(&path.poses, [cfg.tangent_min_step, cfg.tangent_min_step]);
+        let path_tangents = PathTangents::new(&path.poses, [cfg.tangent_min_step; 2]);
+        let fitter =
+            DmpFitter::new(*skill.dmp.settings(), &path.times).map_err(|e| err(e.to_string()))?;
         let n = path.poses.len();
         let est = EstimatorSettings {
             alpha_s: cfg.alpha_s,
@@ -195,7 +197,7 @@ impl Teach {
         ];
         let current = Box::new(TeachDmp {
             dmp: skill.dmp.clone(),
-            tangents: t,
+            tangents: path_tangents.dirs.clone(),
             cycle: 0,
             reencode_ms: 0.0,
         });
@@ -210,7 +212,8 @@ impl Teach {
             path,
             zeta: cfg.zeta,
             extend: cfg.blend_extend,
-            tangent_min_step: cfg.tangent_min_step,
+            tangents: path_tangents,
+            fitter,
             profiles: Profiles {
                 nu: vec![None; n],
                 force: vec![None; n],
@@ -557,7 +560,10 @@ struct Worker {
     path: NominalPath,
     zeta: f64,
     extend: usize,
-    tangent_min_step: f64,
+    /// The path's directions (eq. 18), updated where a blend changed the path.
+    tangents: PathTangents,
+    /// The DMP fit's basis and regressions on the path's time grid (built once).
+    fitter: DmpFitter,
     profiles: Profiles,
     /// Samples recorded since the last turn.
     pending: Vec<(usize, CoopPose)>,
@@ -584,15 +590,15 @@ impl Worker {
                 }
                 Ok(ToWorker::Turn { cycle }) => {
                     let t0 = Instant::now();
-                    self.path.blend_in(&self.pending, self.zeta, self.extend);
+                    let changed = self.path.blend_in(&self.pending, self.zeta, self.extend);
+                    self.tangents.update(&self.path.poses, changed);
                     self.pending.clear();
                     self.cycles = cycle;
-                    match self.path.encode(self.skill.dmp.settings()) {
+                    match self.path.encode_with(&self.fitter) {
                         Ok(dmp) => {
-                            let t = tangents(&self.path.poses, [self.tangent_min_step; 2]);
                             let next = Box::new(TeachDmp {
                                 dmp,
-                                tangents: t,
+                                tangents: self.tangents.dirs.clone(),
                                 cycle,
                                 reencode_ms: t0.elapsed().as_secs_f64() * 1e3,
                             });
