@@ -8,14 +8,18 @@ checked against the calibration fixture's known springs.
    (tube B) towards the spring-loaded plate of the scene; the simulated operator pushes B's
    back end into the plate along world -y. The controller's estimate of the absolute stiffness
    along y (`sigma`, logged on `/pbd/reference`) is compared with the ground truth of the
-   effective stiffness the paper's eq. 25 describes (plate spring, contact and grasp in
-   series): the slope of the plate's contact force over the true `p_a` while pressed (for a
-   spring `k` on one hand while the other stands still that is `2 k` minus the series
-   compliance; both are printed). `stiffness_error` is the relative error of the estimate
-   (median while the push loads the contact: from 30 % of the peak force until the force first
-   reaches 95 % of it; a static press carries no slope information, the release is no
-   loading), `stiffness_settle_ms` the time from contact (measured force > 2 N) until it stays
-   within 10 % for the rest of the loading.
+   effective stiffness eq. 25 describes, from the plant's signals only (the plate's contact
+   force over the true `p_a`): at each moment of the loading, the slope over the estimator's
+   trailing window with its weights. That local stiffness is not constant along a press (it
+   ranged 9.7-139 kN/m on the 20 kN/m plate): the left hand follows the coupled impedance
+   (p_a is the mean of both hands), and contact and grasp compliances are in series with the
+   spring (for a spring `k` on one hand while the other stands still it would be `2 k`). The
+   secant over the whole loading and `2 k` are printed beside it. `stiffness_error` is the
+   median relative error while the push loads the contact (from 30 % of the peak force until
+   the force first reaches 95 % of it; a static press carries no slope information, the
+   release is no loading; `error_vs_secant` compares the median estimate with the secant),
+   `stiffness_settle_ms` the time from contact (measured force > 2 N) until the estimate stays
+   within 10 % of the truth for the rest of the loading.
 2. **Refinement** over the seeds: the LfO skill of each synthetic demonstration set, the
    teaching session of `examples/demo_teach.py`, the refined skill played autonomously;
    reports passes, cycles, teaching time (simulated), success, path error at both insertion
@@ -50,6 +54,9 @@ from pbd_sim.plant import Plant, PlantConfig  # noqa: E402
 PAYLOAD = ["[payload]", "left_mass = 0.15", "left_com = [0.04, 0.0, 0.0]", "right_mass = 0.12",
            "right_com = [0.04, 0.0, 0.0]"]
 BACK_END = 0.06  # tube B sticks out this far behind the right TCP (the plant's default hold)
+#: the stiffness estimator of the fixture runs (`[teach]` keys): one sample per 2 ticks, 100 ms
+FIXTURE_ESTIMATOR = {"decimation": 2, "window": 100, "alpha_s": 0.98}
+TICK_S = 0.0005  # the loop period of the fixture runs (the scenario default)
 
 
 def load(name: str):
@@ -121,7 +128,7 @@ def fixture_run(a, out: pathlib.Path, base_skill: pathlib.Path, k: float, paced:
         f'args = ["--json", "{plant_json}", "--teach-plan", "{plan}", "--truth-path", "{truth}", '
         f'"--stop-when-done", "--fixture-stiffness", "{k}", "--fixture-trace"]',
         f'prefix = "{a.prefix}-fixture-{int(k)}"', "[log]", f'path = "{mcap}"', *PAYLOAD,
-        "[teach]", f'skill = "{skill}"', "decimation = 2", "window = 100", "alpha_s = 0.98"]) + "\n")
+        "[teach]", f'skill = "{skill}"', *(f"{key} = {v}" for key, v in FIXTURE_ESTIMATOR.items())]) + "\n")
     p = subprocess.run([a.binary, "run", "--config", str(scenario), *(["--paced"] if paced else [])], cwd=ROOT,
                        capture_output=True, text=True, timeout=600)
     summary = next((json.loads(x)["pbd_ctrl"] for x in p.stdout.splitlines() if x.startswith('{"pbd_ctrl"')), {})
@@ -138,9 +145,9 @@ def fixture_run(a, out: pathlib.Path, base_skill: pathlib.Path, k: float, paced:
     # slope of the plate's contact force over the true p_a while pressed (spring, contact and
     # grasp compliance in series, as the paper's "effective" stiffness)
     pressed = tr["contact_force"] > 2.0
-    pa_y = 0.5 * (tr["tcp_left"][:, 1] + tr["tcp_right"][:, 1])
+    pa_y = -0.5 * (tr["tcp_left"][:, 1] + tr["tcp_right"][:, 1])  # along the push
     loaded = pressed & (tr["contact_force"] > 0.3 * tr["contact_force"].max())
-    slope = np.polyfit(-pa_y[loaded], tr["contact_force"][loaded], 1)[0] if loaded.sum() > 3 else float("nan")
+    slope = np.polyfit(pa_y[loaded], tr["contact_force"][loaded], 1)[0] if loaded.sum() > 3 else float("nan")
     force = np.linalg.norm(fm[:, 0:3], axis=1)
     contact = np.nonzero(force > 2.0)[0]
     if contact.size == 0:
@@ -148,21 +155,37 @@ def fixture_run(a, out: pathlib.Path, base_skill: pathlib.Path, k: float, paced:
     c0 = contact[0]
     # while the push loads the contact (30-95 % of the peak force): the displacement changes
     # there, which is what a least-squares stiffness needs (a static press carries no
-    # information about the slope)
+    # information about the slope, the release is no loading)
     peak = force.max()
-    top = c0 + int(np.argmax(force[c0:] >= 0.95 * peak))  # the rise ends (the release is no loading)
-    idx = np.arange(len(tt))
-    loading = np.nonzero((force > 0.3 * peak) & (idx > c0) & (idx < top))[0]
-    last = loading[-1]
-    est = float(np.median(sig[loading, 1]))
-    err = abs(est - slope) / slope
-    # settled: from the first loading sample after which every loading sample is within 10 %
-    # (the static press after the loading carries no slope information and is not scored)
-    rel = np.abs(sig[loading, 1] - slope) / slope
-    outside = np.nonzero(rel > 0.10)[0]
+    top = tt[c0 + int(np.argmax(force[c0:] >= 0.95 * peak))]
+    t_tr, cf = tr["t"], tr["contact_force"]
+    rows = np.nonzero((cf > 0.3 * peak) & (t_tr > tt[c0]) & (t_tr < top))[0]
+    # the truth at each trace time: the slope of the plate's contact force over the true p_a
+    # over the estimator's trailing window with its weights (window x decimation ticks,
+    # alpha_s per estimator sample; eq. 25 with the exponentially weighted least squares),
+    # from the true contact on. Along a press it is not constant: the other arm follows the
+    # coupled impedance, and contact and grasp compliances are in series with the spring.
+    sample_s = FIXTURE_ESTIMATOR["decimation"] * TICK_S
+    window_s = FIXTURE_ESTIMATOR["window"] * sample_s
+    touched = t_tr[np.argmax(cf > 0.0)]
+    truth = np.full(len(rows), np.nan)
+    for n, i in enumerate(rows):
+        w = (t_tr > max(t_tr[i] - window_s, touched - 1e-9)) & (t_tr <= t_tr[i])
+        if w.sum() >= 3:
+            age = (t_tr[i] - t_tr[w]) / sample_s
+            weight = FIXTURE_ESTIMATOR["alpha_s"] ** age
+            truth[n] = np.polyfit(pa_y[w], cf[w], 1, w=np.sqrt(weight))[0]
+    est = sig[np.clip(np.searchsorted(tt, t_tr[rows]), 0, len(tt) - 1), 1]
+    rel = np.abs(est - truth) / np.abs(truth)
+    err = float(np.nanmedian(rel))
+    # settled: from the first loading time after which every estimate is within 10 %
+    outside = np.nonzero(~(rel <= 0.10))[0]
     settle = (outside[-1] + 1) if outside.size else 0
-    settle_ms = (tt[loading[settle]] - tt[c0]) * 1e3 if settle < loading.size else float("inf")
-    return {"k": k, "sigma_a_y": est, "effective_truth": float(slope), "spring_only": 2.0 * k, "error": err,
+    settle_ms = (t_tr[rows[settle]] - tt[c0]) * 1e3 if settle < rows.size else float("inf")
+    return {"k": k, "sigma_a_y_median": float(np.median(est)), "local_truth_median": float(np.nanmedian(truth)),
+            "local_truth_range": [float(np.nanmin(truth)), float(np.nanmax(truth))],
+            "secant_truth": float(slope), "spring_only": 2.0 * k, "error": err,
+            "error_vs_secant": float(abs(np.median(est) - slope) / slope),
             "settle_ms": settle_ms, "contact": True, "peak_force_n": float(force.max()),
             "plate_travel_mm": 1e3 * float(tr["displacement"].max())}
 
