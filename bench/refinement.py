@@ -57,6 +57,8 @@ BACK_END = 0.06  # tube B sticks out this far behind the right TCP (the plant's 
 #: the stiffness estimator of the fixture runs (`[teach]` keys): one sample per 2 ticks, 100 ms
 FIXTURE_ESTIMATOR = {"decimation": 2, "window": 100, "alpha_s": 0.98}
 TICK_S = 0.0005  # the loop period of the fixture runs (the scenario default)
+STATS_TICKS = 100  # loop-statistics window of the fixture runs (50 ms)
+TEACH_TURN, DMP_HANDOVER = 40, 41  # event kinds (docs/teaching.md)
 
 
 def load(name: str):
@@ -116,25 +118,31 @@ def fixture_run(a, out: pathlib.Path, base_skill: pathlib.Path, k: float, paced:
     t, p1, q1, p2, q2 = press_path(tcps, 0.03)
     truth = out / f"fixture_truth_{int(k)}.json"
     TruthPath(t, p1, q1, p2, q2).save(str(truth))
-    plan = out / f"fixture_plan_{int(k)}.json"
-    plan.write_text(json.dumps([{"action": "pause", "duration": 3.6},
+    name = f"{int(k)}_paced" if paced else f"{int(k)}"
+    plan = out / f"fixture_plan_{name}.json"
+    # paced: the operator also pushes back and forth on the way to the plate (four turns, each
+    # blended and re-encoded by the worker while the loop runs at 2 kHz wall clock)
+    strokes = [{"action": a_, "to": to, "speed": 1.0} for a_, to in
+               (("advance", 1.0), ("retreat", 0.6), ("advance", 1.2), ("retreat", 0.8))] if paced else []
+    plan.write_text(json.dumps([{"action": "pause", "duration": 3.6}, *strokes,
                                 {"action": "advance", "to": float(t[-1]), "speed": 1.0, "timeout": 6.0},
                                 {"action": "pause", "duration": 0.3}]))
-    mcap = out / f"fixture_{int(k)}.mcap"
-    plant_json = out / f"fixture_plant_{int(k)}.json"
-    scenario = out / f"fixture_{int(k)}.toml"
+    mcap = out / f"fixture_{name}.mcap"
+    plant_json = out / f"fixture_plant_{name}.json"
+    scenario = out / f"fixture_{name}.toml"
     scenario.write_text("\n".join([
-        'mode = "teach"', "[plant]", "duration = 15.0",
+        'mode = "teach"', "[plant]", "duration = 20.0",
         f'args = ["--json", "{plant_json}", "--teach-plan", "{plan}", "--truth-path", "{truth}", '
         f'"--stop-when-done", "--fixture-stiffness", "{k}", "--fixture-trace"]',
-        f'prefix = "{a.prefix}-fixture-{int(k)}"', "[log]", f'path = "{mcap}"', *PAYLOAD,
+        f'prefix = "{a.prefix}-fixture-{name}"', "[loop]", f"stats_every_ticks = {STATS_TICKS}",
+        "[log]", f'path = "{mcap}"', *PAYLOAD,
         "[teach]", f'skill = "{skill}"', *(f"{key} = {v}" for key, v in FIXTURE_ESTIMATOR.items())]) + "\n")
     p = subprocess.run([a.binary, "run", "--config", str(scenario), *(["--paced"] if paced else [])], cwd=ROOT,
                        capture_output=True, text=True, timeout=600)
     summary = next((json.loads(x)["pbd_ctrl"] for x in p.stdout.splitlines() if x.startswith('{"pbd_ctrl"')), {})
     if paced:
         return {"k": k, "overruns": summary.get("overruns"), "ticks": summary.get("ticks"),
-                "handovers": (summary.get("teach") or {}).get("handovers")}
+                "handovers": (summary.get("teach") or {}).get("handovers"), **overrun_attribution(mcap)}
     if not plant_json.exists():
         raise RuntimeError(p.stdout[-2000:] + p.stderr[-2000:])
     ref = log.read_mcap(str(mcap))["/pbd/reference"]
@@ -188,6 +196,26 @@ def fixture_run(a, out: pathlib.Path, base_skill: pathlib.Path, k: float, paced:
             "error_vs_secant": float(abs(np.median(est) - slope) / slope),
             "settle_ms": settle_ms, "contact": True, "peak_force_n": float(force.max()),
             "plate_travel_mm": 1e3 * float(tr["displacement"].max())}
+
+
+def overrun_attribution(mcap: pathlib.Path) -> dict:
+    """Overruns of a paced session in the loop-statistics windows (``STATS_TICKS`` ticks) that
+    overlap a re-encode (from a turn to its hand-over: the worker computes meanwhile), against
+    the windows that do not."""
+    m = log.read_mcap(str(mcap))
+    ev, st = m["/pbd/events"], m["/pbd/loop_stats"]
+    turns = ev["seq"][ev["kind"] == TEACH_TURN]
+    handovers = ev["seq"][ev["kind"] == DMP_HANDOVER]
+    end = st["seq"].astype(np.int64)
+    start = end - STATS_TICKS
+    busy = np.zeros(len(end), bool)
+    for t0 in turns:
+        after = handovers[handovers >= t0]
+        t1 = after[0] if after.size else t0
+        busy |= (start < t1) & (end >= t0)
+    ov = st["overruns"]
+    return {"overruns_in_reencode_windows": int(ov[busy].sum()), "reencode_windows": int(busy.sum()),
+            "overruns_elsewhere": int(ov[~busy].sum()), "other_windows": int((~busy).sum())}
 
 
 def main(argv=None) -> int:

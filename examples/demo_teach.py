@@ -51,8 +51,8 @@ PLAYBACK_GAINS = {"k_pos": 1000.0, "k_rot": 60.0, "k_posture": 6.0}
 def refinement_plan(b) -> dict:
     """Relative insertion: pass 1 advance (correction on from s = 1.0, well before the mouth;
     stops at s = 3.5, short of the latch), pass 2 retreat, pass 3 advance through the insertion,
-    the transport and the absolute insertion (its pass 1); absolute insertion passes 2 and 3,
-    then a short pull back (the turn that blends pass 3)."""
+    the transport and the absolute insertion (its pass 1); absolute insertion passes 2 and 3
+    (the saved skill blends the last stroke, no pull back needed)."""
     return {"steps": [
         {"action": "pause", "duration": 3.7},  # approach_s (3 s) + 0.5 s settle
         {"action": "advance", "to": 1.0, "speed": 1.0, "correct": False},
@@ -62,7 +62,6 @@ def refinement_plan(b) -> dict:
          "speed_profile": [[2.4, 0.5], [b[1], 0.5], [b[1] + 0.3, 1.5], [b[2] - 0.2, 1.5], [b[2], 0.5], [b[3], 0.5]]},
         {"action": "retreat", "to": 7.2, "speed": 0.5, "correct": True},
         {"action": "advance", "to": b[3], "speed": 0.5, "correct": True},
-        {"action": "retreat", "to": b[3] - 0.1, "speed": 0.3, "correct": True},
         {"action": "pause", "duration": 0.5},
     ], "config": OPERATOR}
 
@@ -204,6 +203,16 @@ def insertion_errors(skill_path: pathlib.Path, truth: dict) -> dict:
     return res
 
 
+def insertion_passes(log: list[dict], b) -> dict:
+    """Passes per insertion: the operator's strokes (advance or retreat) that move through part
+    of the insertion's segment (``b``: the segment ends of the truth path, in its time)."""
+    def through(lo, hi):
+        return sum(1 for r in log if r["action"] != "pause" and r["s_end"] is not None
+                   and r["s_end"] != r["s_start"]
+                   and min(r["s_start"], r["s_end"]) < hi and max(r["s_start"], r["s_end"]) > lo)
+    return {"relative": through(b[0], b[1]), "absolute": through(b[2], b[3])}
+
+
 def pass_table(plant: dict, turns: np.ndarray) -> list[str]:
     op = plant["operator"]
     tr = op.get("trace") or {}
@@ -321,11 +330,14 @@ def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: st
     summary, plant, refined = teach_session(a, out, "teach", lfo, refinement_plan(b), 150.0)
     turns = turn_times(out / "teach.mcap")
     op = plant["operator"]
-    res = {"cycles": summary["teach"]["cycles"], "passes": sum(1 for r in op["log"] if r["action"] != "pause"),
+    per_insertion = insertion_passes(op["log"], b)
+    res = {"cycles": summary["teach"]["cycles"], "passes": max(per_insertion.values()),
+           "passes_per_insertion": per_insertion, "strokes": sum(1 for r in op["log"] if r["action"] != "pause"),
            "teach_time_s": plant["sim_time"], "jams": op["jams"], "reencode_ms": reencode_ms(out / "teach.mcap")}
     report(f"teach: refinement session: {plant['sim_time']:.1f} s simulated, {res['cycles']} cycles "
            f"({summary['teach']['handovers']} re-encoded DMPs taken over), operator passes {op['passes']}, jams "
-           f"{op['jams']}, retries {op['retries']}, peak force {op['peak_force']} N, peak moment {op['peak_moment']} N m")
+           f"{op['jams']}, retries {op['retries']}, peak force {op['peak_force']} N, peak moment {op['peak_moment']} N m; "
+           f"passes through the relative insertion {per_insertion['relative']}, the absolute {per_insertion['absolute']}")
     for row in pass_table(plant, turns):
         report("  " + row)
     ins = plant["insertion"]

@@ -335,6 +335,12 @@ pub struct GainsConfig {
     /// Share of each joint's URDF velocity limit above which the Cartesian law brakes the
     /// joint (a damper on the excess), 0.1..=1.
     pub velocity_guard: f64,
+    /// Joint-limit avoidance in the null space (eq. 30's `qdot_0`): within `limit_margin` of a
+    /// URDF limit a joint is driven back at `k_limit` times its depth in that band [1/s],
+    /// 0..=50 (0: off).
+    pub k_limit: f64,
+    /// Width of that band [rad or m], 0..=1.
+    pub limit_margin: f64,
 }
 
 impl Default for GainsConfig {
@@ -353,6 +359,8 @@ impl Default for GainsConfig {
             k_posture: 2.0,
             armature: 0.01,
             velocity_guard: 0.85,
+            k_limit: 5.0,
+            limit_margin: 0.15,
         }
     }
 }
@@ -879,7 +887,14 @@ impl Config {
                 reason: format!("needs {N_JOINTS} finite joint positions"),
             });
         }
-        in_ranges("gains", &[("velocity_guard", g.velocity_guard, 0.1, 1.0)])?;
+        in_ranges(
+            "gains",
+            &[
+                ("velocity_guard", g.velocity_guard, 0.1, 1.0),
+                ("k_limit", g.k_limit, 0.0, 50.0),
+                ("limit_margin", g.limit_margin, 0.0, 1.0),
+            ],
+        )?;
         if !(LOG_CAPACITY_MIN..=LOG_CAPACITY_MAX).contains(&self.log.capacity) {
             return Err(ConfigError::Invalid {
                 what: "log.capacity".into(),

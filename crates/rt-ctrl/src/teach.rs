@@ -571,6 +571,14 @@ struct Worker {
 }
 
 impl Worker {
+    /// Blends the samples recorded since the last turn into the path (eq. 19-20) and updates
+    /// the tangents where it changed.
+    fn blend_pending(&mut self) {
+        let changed = self.path.blend_in(&self.pending, self.zeta, self.extend);
+        self.tangents.update(&self.path.poses, changed);
+        self.pending.clear();
+    }
+
     fn run(
         mut self,
         mut input: rtrb::Consumer<ToWorker>,
@@ -590,9 +598,7 @@ impl Worker {
                 }
                 Ok(ToWorker::Turn { cycle }) => {
                     let t0 = Instant::now();
-                    let changed = self.path.blend_in(&self.pending, self.zeta, self.extend);
-                    self.tangents.update(&self.path.poses, changed);
-                    self.pending.clear();
+                    self.blend_pending();
                     self.cycles = cycle;
                     match self.path.encode_with(&self.fitter) {
                         Ok(dmp) => {
@@ -611,6 +617,8 @@ impl Worker {
                 }
                 Ok(ToWorker::Retire(b)) => drop(b),
                 Ok(ToWorker::Save(p)) => {
+                    // the stroke since the last turn counts too (no pull back needed)
+                    self.blend_pending();
                     let ok = refined_skill(
                         &self.skill,
                         &self.path,

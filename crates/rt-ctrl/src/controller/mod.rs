@@ -392,6 +392,7 @@ impl Controller {
             [Vector3::from(p.left_com), Vector3::from(p.right_com)],
             sensors,
             cfg.gains.velocity_guard,
+            (cfg.gains.k_limit, cfg.gains.limit_margin),
         );
         Ok(Controller {
             robot,

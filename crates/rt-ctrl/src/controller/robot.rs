@@ -60,6 +60,26 @@ pub struct OwnLaw<'a> {
 /// Share of a joint's speed beyond its guard that the velocity brake takes out per tick.
 const VELOCITY_BRAKE: f64 = 0.3;
 
+/// Eq. 30's joint-limit avoidance: inside a band of `margin` at a joint's limits, a null-space
+/// velocity back towards the free range, `gain` times the depth in the band.
+#[derive(Debug, Clone)]
+pub struct LimitAvoidance {
+    pub gain: f64,
+    pub margin: f64,
+    /// URDF limits (wire order; unlimited joints: infinite).
+    pub lower: [f64; N_JOINTS],
+    pub upper: [f64; N_JOINTS],
+}
+
+impl LimitAvoidance {
+    /// The avoidance velocity of joint `i` (wire order) at position `q`.
+    pub fn velocity(&self, i: usize, q: f64) -> f64 {
+        let below = (self.lower[i] + self.margin - q).max(0.0);
+        let above = (q - (self.upper[i] - self.margin)).max(0.0);
+        self.gain * (below - above)
+    }
+}
+
 /// The robot as the players see it. Nothing here allocates after [`Robot::new`].
 pub struct Robot {
     pub model: Model,
@@ -79,6 +99,8 @@ pub struct Robot {
     /// Null-space posture target (wire order) and its gain.
     pub null_q: [f64; N_JOINTS],
     pub k_posture: f64,
+    /// Null-space joint-limit avoidance (added to the posture pull).
+    pub limits: LimitAvoidance,
     pub gripper_cmd: [u64; 2],
     pub payload_mass: [f64; 2],
     pub payload_com: [Vector3<f64>; 2],
@@ -113,9 +135,25 @@ impl Robot {
         payload_com: [Vector3<f64>; 2],
         sensors: [usize; 2],
         velocity_guard: f64,
+        (k_limit, limit_margin): (f64, f64),
     ) -> Self {
         let n = model.nv();
         let guard = std::array::from_fn(|i| velocity_guard * model.joints[perm[i]].velocity);
+        let limit = |i: usize, upper: bool| {
+            let j = &model.joints[perm[i]];
+            match (j.limited, upper) {
+                (true, true) => j.upper,
+                (true, false) => j.lower,
+                (false, true) => f64::INFINITY,
+                (false, false) => f64::NEG_INFINITY,
+            }
+        };
+        let limits = LimitAvoidance {
+            gain: k_limit,
+            margin: limit_margin,
+            lower: std::array::from_fn(|i| limit(i, false)),
+            upper: std::array::from_fn(|i| limit(i, true)),
+        };
         Robot {
             data: Data::new(&model),
             model,
@@ -127,6 +165,7 @@ impl Robot {
             hold_kd,
             null_q: [0.0; N_JOINTS],
             k_posture,
+            limits,
             gripper_cmd: [0; 2],
             payload_mass,
             payload_com,
@@ -248,7 +287,7 @@ impl Robot {
 
     /// The bi-manual impedance law (eq. 28-32) tracking `target` with the player's own `law`
     /// (the robot's gains, damping and posture gain when `None`), the null space pulled
-    /// towards `null_q`;
+    /// towards `null_q` and away from the joint limits (eq. 30's `qdot_0`);
     /// `forces` = (`F_d`, `F_e`) of eq. 29 (zero when `None`: pure impedance); payload
     /// compensation; fills the Cartesian part of `reference` (reference arm positions, the
     /// nominal cooperative pose, stiffness, `W_a`, tracking error). `false` when the law
@@ -266,7 +305,8 @@ impl Robot {
             None => (&mut self.gains, &mut self.damping, self.k_posture),
         };
         for i in 0..N_JOINTS {
-            self.qd0[self.perm[i]] = k_posture * (self.null_q[i] - st.q[i]);
+            self.qd0[self.perm[i]] =
+                k_posture * (self.null_q[i] - st.q[i]) + self.limits.velocity(i, st.q[i]);
         }
         schedule.before(gains);
         let (f_desired, f_measured) = forces.unwrap_or((&self.zero12, &self.zero12));
@@ -314,6 +354,29 @@ mod tests {
     use crate::controller::{DEFAULT_URDF, WIRE_JOINTS};
 
     #[test]
+    fn the_limit_avoidance_drives_back_only_inside_the_band() {
+        let mut lower = [-2.0; N_JOINTS];
+        let mut upper = [2.0; N_JOINTS];
+        lower[1] = f64::NEG_INFINITY;
+        upper[1] = f64::INFINITY;
+        let l = LimitAvoidance {
+            gain: 5.0,
+            margin: 0.15,
+            lower,
+            upper,
+        };
+        // free range: nothing; in the band: gain x depth, back towards the range
+        assert_eq!(l.velocity(0, 0.0), 0.0);
+        assert_eq!(l.velocity(0, 1.85), 0.0);
+        assert!((l.velocity(0, 1.95) + 5.0 * 0.1).abs() < 1e-12);
+        assert!((l.velocity(0, -1.9) - 5.0 * 0.05).abs() < 1e-12);
+        // beyond the limit it keeps growing
+        assert!((l.velocity(0, 2.1) + 5.0 * 0.25).abs() < 1e-12);
+        // an unlimited joint is never driven
+        assert_eq!(l.velocity(1, 1e3), 0.0);
+    }
+
+    #[test]
     fn a_joint_faster_than_its_guard_is_braked() {
         let model = Model::from_urdf_str(DEFAULT_URDF, "left_tcp", "right_tcp")
             .unwrap()
@@ -336,6 +399,7 @@ mod tests {
             [Vector3::zeros(); 2],
             [0, 0],
             0.85,
+            (0.0, 0.15),
         );
         let q = [0.3; N_JOINTS];
         let mut model_q = vec![0.0; robot.model.nv()];
