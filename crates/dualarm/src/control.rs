@@ -520,6 +520,44 @@ pub fn joint_limit_velocity(
     Ok(())
 }
 
+/// Secondary joint velocity for joint-limit avoidance near the limits only (eq. 30's
+/// `qdot_0`): within `margin` of a limit, `gain` times the depth in that band, back towards
+/// the free range (`gain (qmin + margin - q)` below, `-gain (q - qmax + margin)` above); zero
+/// in the free range and for unlimited joints, so it adds to a posture pull without bending
+/// it elsewhere. Writes into `out` (length nv).
+pub fn joint_limit_band_velocity(
+    model: &Model,
+    q: &[f64],
+    gain: f64,
+    margin: f64,
+    out: &mut [f64],
+) -> Result<(), DualArmError> {
+    check_vec("q", q, model.nv())?;
+    if out.len() != model.nv() {
+        return Err(DualArmError::WrongLength {
+            what: "out",
+            expected: model.nv(),
+            got: out.len(),
+        });
+    }
+    if !(gain.is_finite() && margin.is_finite() && gain >= 0.0 && margin >= 0.0) {
+        return Err(DualArmError::InvalidArgument {
+            what: "joint-limit band",
+            reason: format!("gain and margin must be finite and >= 0, got {gain:?}, {margin:?}"),
+        });
+    }
+    for (i, j) in model.joints.iter().enumerate() {
+        out[i] = if j.limited {
+            let below = (j.lower + margin - q[i]).max(0.0);
+            let above = (q[i] - (j.upper - margin)).max(0.0);
+            gain * (below - above)
+        } else {
+            0.0
+        };
+    }
+    Ok(())
+}
+
 /// Eq. 33-34: stiffness from the target stiffness `kappa` and the estimated environment
 /// stiffness `sigma`, `K_i = max(kappa - Sigma_i, floor)` elementwise (the floor keeps the
 /// robot compliant, never negative, where the environment is stiffer than the target).

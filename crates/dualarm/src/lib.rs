@@ -89,8 +89,9 @@ pub use algorithms::{
 };
 pub use control::{
     adapt_stiffness, adapted_stiffness_matrix, control_law, damped_pseudo_inverse,
-    joint_limit_velocity, manipulability, manipulability_of, null_space_projector,
-    singularity_avoidance_velocity, ControlGains, ControlInput, ControlReport, Damping, Reference,
+    joint_limit_band_velocity, joint_limit_velocity, manipulability, manipulability_of,
+    null_space_projector, singularity_avoidance_velocity, ControlGains, ControlInput,
+    ControlReport, Damping, Reference,
 };
 pub use coop::{
     absolute_relative, absolute_relative_branch, absolute_relative_near,

@@ -180,3 +180,57 @@ fn singularity_avoidance_is_the_manipulability_gradient() {
         }
     }
 }
+
+#[test]
+fn joint_limit_band_velocity_acts_only_near_the_limits() {
+    let model = common::lwr();
+    let n = model.nv();
+    let (gain, margin) = (5.0, 0.15);
+    let limited: Vec<usize> = (0..n).filter(|&i| model.joints[i].limited).collect();
+    assert!(!limited.is_empty());
+    let mut out = vec![0.0; n];
+    // mid-range: nothing
+    let mid: Vec<f64> = model
+        .joints
+        .iter()
+        .map(|j| {
+            if j.limited {
+                0.5 * (j.lower + j.upper)
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    joint_limit_band_velocity(&model, &mid, gain, margin, &mut out).unwrap();
+    assert!(out.iter().all(|v| *v == 0.0));
+    // 0.05 inside the upper limit, 0.1 inside the lower one, 0.2 past the upper one
+    for (depth, upper, expected) in [
+        (0.05, true, -gain * 0.10),
+        (0.1, false, gain * 0.05),
+        (-0.2, true, -gain * 0.35),
+    ] {
+        let mut q = mid.clone();
+        for &i in &limited {
+            let j = &model.joints[i];
+            q[i] = if upper {
+                j.upper - depth
+            } else {
+                j.lower + depth
+            };
+        }
+        joint_limit_band_velocity(&model, &q, gain, margin, &mut out).unwrap();
+        for &i in &limited {
+            assert!(
+                (out[i] - expected).abs() < 1e-12,
+                "joint {i}: {} vs {expected}",
+                out[i]
+            );
+        }
+        for i in (0..n).filter(|i| !model.joints[*i].limited) {
+            assert_eq!(out[i], 0.0);
+        }
+    }
+    assert!(joint_limit_band_velocity(&model, &mid, -1.0, margin, &mut out).is_err());
+    assert!(joint_limit_band_velocity(&model, &mid, gain, f64::NAN, &mut out).is_err());
+    assert!(joint_limit_band_velocity(&model, &mid, gain, margin, &mut out[1..]).is_err());
+}

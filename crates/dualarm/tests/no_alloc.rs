@@ -48,6 +48,7 @@ fn hot_path_does_not_allocate() {
                 let _ = force_map(&a, &b, &zero);
                 let _ = absolute_relative(&a, &b);
                 joint_limit_velocity(&model, &q, 1.0, &mut jl).unwrap();
+                joint_limit_band_velocity(&model, &q, 5.0, 0.15, &mut jl).unwrap();
                 singularity_avoidance_velocity(&model, &mut data, &q, 1.0, &mut jl).unwrap();
                 let _ = manipulability(&data);
                 adapt_stiffness(1000.0, &[100.0, 2000.0, 0.0], 100.0, &mut k).unwrap();

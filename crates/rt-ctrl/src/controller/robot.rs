@@ -4,8 +4,9 @@
 
 use nalgebra::{Vector3, Vector6};
 use pbd_dualarm::{
-    control_law, cooperative_jacobians, force_map, frame_pose, gravity_torques, ControlGains,
-    ControlInput, Damping, Data, Model, Reference, Vector12,
+    control_law, cooperative_jacobians, force_map, frame_pose, gravity_torques,
+    joint_limit_band_velocity, ControlGains, ControlInput, Damping, Data, Model, Reference,
+    Vector12,
 };
 
 use crate::logger::ReferenceSample;
@@ -60,26 +61,6 @@ pub struct OwnLaw<'a> {
 /// Share of a joint's speed beyond its guard that the velocity brake takes out per tick.
 const VELOCITY_BRAKE: f64 = 0.3;
 
-/// Eq. 30's joint-limit avoidance: inside a band of `margin` at a joint's limits, a null-space
-/// velocity back towards the free range, `gain` times the depth in the band.
-#[derive(Debug, Clone)]
-pub struct LimitAvoidance {
-    pub gain: f64,
-    pub margin: f64,
-    /// URDF limits (wire order; unlimited joints: infinite).
-    pub lower: [f64; N_JOINTS],
-    pub upper: [f64; N_JOINTS],
-}
-
-impl LimitAvoidance {
-    /// The avoidance velocity of joint `i` (wire order) at position `q`.
-    pub fn velocity(&self, i: usize, q: f64) -> f64 {
-        let below = (self.lower[i] + self.margin - q).max(0.0);
-        let above = (q - (self.upper[i] - self.margin)).max(0.0);
-        self.gain * (below - above)
-    }
-}
-
 /// The robot as the players see it. Nothing here allocates after [`Robot::new`].
 pub struct Robot {
     pub model: Model,
@@ -99,8 +80,10 @@ pub struct Robot {
     /// Null-space posture target (wire order) and its gain.
     pub null_q: [f64; N_JOINTS],
     pub k_posture: f64,
-    /// Null-space joint-limit avoidance (added to the posture pull).
-    pub limits: LimitAvoidance,
+    /// Null-space joint-limit avoidance near the limits (added to the posture pull): gain
+    /// [1/s] and band [rad].
+    pub k_limit: f64,
+    pub limit_margin: f64,
     pub gripper_cmd: [u64; 2],
     pub payload_mass: [f64; 2],
     pub payload_com: [Vector3<f64>; 2],
@@ -117,6 +100,7 @@ pub struct Robot {
     q: Vec<f64>,
     qd: Vec<f64>,
     qd0: Vec<f64>,
+    qd_limit: Vec<f64>,
     zero12: Vector12,
 }
 
@@ -139,21 +123,6 @@ impl Robot {
     ) -> Self {
         let n = model.nv();
         let guard = std::array::from_fn(|i| velocity_guard * model.joints[perm[i]].velocity);
-        let limit = |i: usize, upper: bool| {
-            let j = &model.joints[perm[i]];
-            match (j.limited, upper) {
-                (true, true) => j.upper,
-                (true, false) => j.lower,
-                (false, true) => f64::INFINITY,
-                (false, false) => f64::NEG_INFINITY,
-            }
-        };
-        let limits = LimitAvoidance {
-            gain: k_limit,
-            margin: limit_margin,
-            lower: std::array::from_fn(|i| limit(i, false)),
-            upper: std::array::from_fn(|i| limit(i, true)),
-        };
         Robot {
             data: Data::new(&model),
             model,
@@ -165,7 +134,8 @@ impl Robot {
             hold_kd,
             null_q: [0.0; N_JOINTS],
             k_posture,
-            limits,
+            k_limit,
+            limit_margin,
             gripper_cmd: [0; 2],
             payload_mass,
             payload_com,
@@ -176,6 +146,7 @@ impl Robot {
             q: vec![0.0; n],
             qd: vec![0.0; n],
             qd0: vec![0.0; n],
+            qd_limit: vec![0.0; n],
             zero12: Vector12::zeros(),
         }
     }
@@ -304,9 +275,18 @@ impl Robot {
             Some(l) => (l.gains, l.damping, l.k_posture),
             None => (&mut self.gains, &mut self.damping, self.k_posture),
         };
+        // `self.q` holds this tick's state in model order (the controller loads it first);
+        // the lengths match and the settings are range-checked, so this cannot fail
+        let _ = joint_limit_band_velocity(
+            &self.model,
+            &self.q,
+            self.k_limit,
+            self.limit_margin,
+            &mut self.qd_limit,
+        );
         for i in 0..N_JOINTS {
-            self.qd0[self.perm[i]] =
-                k_posture * (self.null_q[i] - st.q[i]) + self.limits.velocity(i, st.q[i]);
+            let c = self.perm[i];
+            self.qd0[c] = k_posture * (self.null_q[i] - st.q[i]) + self.qd_limit[c];
         }
         schedule.before(gains);
         let (f_desired, f_measured) = forces.unwrap_or((&self.zero12, &self.zero12));
@@ -352,29 +332,6 @@ impl Robot {
 mod tests {
     use super::*;
     use crate::controller::{DEFAULT_URDF, WIRE_JOINTS};
-
-    #[test]
-    fn the_limit_avoidance_drives_back_only_inside_the_band() {
-        let mut lower = [-2.0; N_JOINTS];
-        let mut upper = [2.0; N_JOINTS];
-        lower[1] = f64::NEG_INFINITY;
-        upper[1] = f64::INFINITY;
-        let l = LimitAvoidance {
-            gain: 5.0,
-            margin: 0.15,
-            lower,
-            upper,
-        };
-        // free range: nothing; in the band: gain x depth, back towards the range
-        assert_eq!(l.velocity(0, 0.0), 0.0);
-        assert_eq!(l.velocity(0, 1.85), 0.0);
-        assert!((l.velocity(0, 1.95) + 5.0 * 0.1).abs() < 1e-12);
-        assert!((l.velocity(0, -1.9) - 5.0 * 0.05).abs() < 1e-12);
-        // beyond the limit it keeps growing
-        assert!((l.velocity(0, 2.1) + 5.0 * 0.25).abs() < 1e-12);
-        // an unlimited joint is never driven
-        assert_eq!(l.velocity(1, 1e3), 0.0);
-    }
 
     #[test]
     fn a_joint_faster_than_its_guard_is_braked() {
