@@ -28,8 +28,9 @@ hands have let go of their parts (a trial; ``released_at`` in the summary).
 Prints one JSON line: lockstep statistics (ticks/s, round-trip p50/p99) and the ground truth
 (insertion, seat, peak contact forces, limit violations), the randomised scene (``scene``: the
 seed and the drawn values, ``null`` without ``--randomise``) and ``peak_force``: the peak contact
-force between tube A and tube B (``relative_insertion``) and between the joined tube (A or B) and
-the pedestal with its peg (``absolute_insertion``), in N.
+force between tube A and tube B until the latch snaps (``relative_insertion``; with the snap and
+after it: ``relative_with_latch``) and between the joined tube (A or B) and the pedestal with its
+peg (``absolute_insertion``), in N.
 """
 
 from __future__ import annotations
@@ -124,11 +125,15 @@ class ViewerHook:
             raise KeyboardInterrupt
 
 
-def peak_forces(contacts: ContactMonitor) -> dict[str, float]:
-    """Peak contact force [N] of each insertion: tube B in tube A (relative) and the joined tube
-    (A or B) on the pedestal body, its block and peg (absolute)."""
+def peak_forces(contacts: ContactMonitor, at_latch: dict | None = None) -> dict[str, float]:
+    """Peak contact force [N] of each insertion: tube B in tube A (relative, up to the moment
+    the latch snaps: ``at_latch``, the monitor's peaks then; the snap itself pulls B home with
+    the weld's stiffness within a few ticks, whatever the controller does, and is reported as
+    ``relative_with_latch``) and the joined tube (A or B) on the pedestal body, its block and peg
+    (absolute)."""
     peak = contacts.peak_between
-    return {"relative_insertion": round(peak(TUBE_A, TUBE_B), 2),
+    before = at_latch.get(tuple(sorted((TUBE_A, TUBE_B))), 0.0) if at_latch is not None else peak(TUBE_A, TUBE_B)
+    return {"relative_insertion": round(before, 2), "relative_with_latch": round(peak(TUBE_A, TUBE_B), 2),
             "absolute_insertion": round(max(peak(PEDESTAL, TUBE_A), peak(PEDESTAL, TUBE_B)), 2)}
 
 
@@ -251,7 +256,7 @@ def main(argv: list[str] | None = None) -> int:
                    "max_torque_ratio": round(plant.limits.max_torque_ratio, 4)},
         "final_q": np.round(plant.q(), 5).tolist(),
         "scene": None if draw is None else draw.as_dict(),
-        "peak_force": peak_forces(plant.contacts),
+        "peak_force": peak_forces(plant.contacts, plant.peak_at_latch),
     }
     fx = plant.fixture()
     summary["fixture"] = None if fx is None else fx.as_dict()

@@ -360,6 +360,8 @@ class Plant:
         self.holds = {a: self.cfg.hold(a) for a in ARMS}
         self.qdot_limit = urdf_velocity_limits(self.cfg.urdf)
         self.contacts = gt.ContactMonitor(m)
+        #: the contact monitor's peaks when the latch snapped (``None``: not latched)
+        self.peak_at_latch: dict | None = None
         self.limits = self._new_limit_monitor()
         self.extra_wrench: dict[str, np.ndarray] = {a: np.zeros(6) for a in ARMS}
         #: external wrenches (nbody x 6) under the operator's, e.g. the viewer's mouse perturbation
@@ -417,6 +419,8 @@ class Plant:
                 self._close(a)
         mujoco.mj_forward(m, d)
         self.contacts = gt.ContactMonitor(m)
+        #: the contact monitor's peaks when the latch snapped (``None``: not latched)
+        self.peak_at_latch: dict | None = None
         self.limits = self._new_limit_monitor()
         self.seq = 0
         self._stepped1 = False
@@ -509,6 +513,7 @@ class Plant:
             m.eq_data[e, 10] = 1.0
             d.eq_active[e] = 1
             self.latched = True
+            self.peak_at_latch = dict(self.contacts.peak)
 
     # ----------------------------------------------------------- measurements
     @property

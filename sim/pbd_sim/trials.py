@@ -80,7 +80,9 @@ class TrialResult:
     depth_ratio: float
     misalignment_deg: float
     seat_height_error_mm: float
+    #: peak contact force A-B until the latch snapped, and with the snap [N]
     peak_force_relative: float
+    peak_force_relative_with_latch: float
     peak_force_absolute: float
     #: largest joint speed over its limit (plant ground truth; > 1: a velocity limit exceeded)
     max_velocity_ratio: float
@@ -122,7 +124,7 @@ def scenario(skill: pathlib.Path, play: dict, prefix: str, plant_json: pathlib.P
 
 def _fault(variant: str, seed: int, why: str, wall: float) -> TrialResult:
     return TrialResult(variant, seed, False, False, False, False, False, float("nan"), float("nan"), float("nan"),
-                       float("nan"), float("nan"), float("nan"), None, None, 0, why, wall, None)
+                       float("nan"), float("nan"), float("nan"), float("nan"), None, None, 0, why, wall, None)
 
 
 def run_trial(binary: str, skill: str | pathlib.Path, seed: int, variant: str = "adaptive", play: dict | None = None,
@@ -167,6 +169,7 @@ def run_trial(binary: str, skill: str | pathlib.Path, seed: int, variant: str = 
         depth_ratio=ins["depth_ratio"], misalignment_deg=ins["misalignment_deg"],
         seat_height_error_mm=seat["height_error"] * 1e3,
         peak_force_relative=gt["peak_force"]["relative_insertion"],
+        peak_force_relative_with_latch=gt["peak_force"]["relative_with_latch"],
         peak_force_absolute=gt["peak_force"]["absolute_insertion"],
         max_velocity_ratio=lim["max_velocity_ratio"],
         execution_s=play_status.get("execution_s"), move_s=play_status.get("move_s"),

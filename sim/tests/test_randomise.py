@@ -224,9 +224,14 @@ def test_peak_forces_of_the_two_insertions():
     contacts = ContactMonitor(m)
     contacts.peak = {(TUBE_A, TUBE_B): 12.345, (PEDESTAL, TUBE_A): 3.0, (PEDESTAL, TUBE_B): 7.5,
                      ("table", TUBE_A): 99.0, ("right_tcp", TUBE_B): 50.0}
-    assert peak_forces(contacts) == {"relative_insertion": 12.35, "absolute_insertion": 7.5}
+    assert peak_forces(contacts) == {"relative_insertion": 12.35, "relative_with_latch": 12.35,
+                                     "absolute_insertion": 7.5}
+    # latched: the relative insertion's peak is the one before the snap
+    assert peak_forces(contacts, {(TUBE_A, TUBE_B): 4.0}) == {
+        "relative_insertion": 4.0, "relative_with_latch": 12.35, "absolute_insertion": 7.5}
     contacts.peak = {(PEDESTAL, TUBE_A): 3.0}
-    assert peak_forces(contacts) == {"relative_insertion": 0.0, "absolute_insertion": 3.0}
+    assert peak_forces(contacts) == {"relative_insertion": 0.0, "relative_with_latch": 0.0,
+                                     "absolute_insertion": 3.0}
 
 
 def run_cli(prefix, *args):
@@ -243,7 +248,7 @@ def test_cli_summary_reports_the_scene_and_the_peak_forces(prefix, tmp_path):
     s = run_cli(prefix, "--randomise", "5", "--randomise-ranges", str(ranges))
     draw = sample(5, WIDE)
     assert s["scene"] == json.loads(json.dumps(draw.as_dict()))
-    assert s["peak_force"] == {"relative_insertion": 0.0, "absolute_insertion": 0.0}
+    assert s["peak_force"] == {"relative_insertion": 0.0, "relative_with_latch": 0.0, "absolute_insertion": 0.0}
     assert {"insertion", "seat", "peak_contact_force", "limits", "final_q", "fixture"} <= set(s)
     nominal = run_cli(prefix + "-n")
     assert nominal["scene"] is None
