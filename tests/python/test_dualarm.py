@@ -216,3 +216,19 @@ def test_armature_matches_mujoco():
         np.testing.assert_allclose(ours.rnea(q, qd, qdd)[order], data.qfrc_inverse, atol=1e-8)
     with pytest.raises(ValueError, match="armature"):
         dualarm.Model.from_urdf_file(LWR, armature=-1.0)
+
+
+def test_public_descriptions_load_with_their_warnings_and_strict_refuses():
+    # PR2 as published: placeholder inertias (the triangle inequality) on links fixed to moving
+    # bodies; it loads, and the bodies pass after lumping
+    pr2 = dualarm.Model.from_urdf_file(str(ROOT / "tests/public_robots/pr2.urdf"),
+                                       "l_gripper_tool_frame", "r_gripper_tool_frame")
+    assert pr2.nv == 30 and pr2.warnings == []
+    # a moving body that violates the triangle inequality: a warning naming it, or refused
+    text = (ROOT / "tests/golden/two_arm6.urdf").read_text()
+    start = text.index('<link name="a_link5">')
+    bad = text[:start] + text[start:].replace('izz="0.003"', 'izz="0.02"', 1)
+    m = dualarm.Model.from_urdf_str(bad, "arm_a_tcp", "arm_b_tcp")
+    assert len(m.warnings) == 1 and "a_link5" in m.warnings[0] and "triangle" in m.warnings[0]
+    with pytest.raises(ValueError, match="a_link5.*triangle"):
+        dualarm.Model.from_urdf_str(bad, "arm_a_tcp", "arm_b_tcp", strict=True)

@@ -32,17 +32,18 @@ pub enum DualArmError {
     /// The URDF has no root link or more than one.
     #[error("the URDF must have exactly one root link, found {found:?}")]
     Root { found: Vec<String> },
-    /// A link moved by a joint carries no `<inertial>` element.
-    #[error("link '{link}' is moved by joint '{joint}' but has no <inertial> (mass and inertia are zero)")]
+    /// A joint moves a body without mass (its link and the links fixed to it).
+    #[error("link '{link}' is moved by joint '{joint}' but has no mass (neither it nor the links fixed to it)")]
     MissingInertial { link: String, joint: String },
     /// Mass not positive (moving link) or negative (any link).
     #[error("link '{link}' has non-positive mass {mass:?}")]
     NonPositiveMass { link: String, mass: f64 },
-    /// The rotational inertia is not symmetric positive definite.
-    #[error("link '{link}': inertia is not positive definite (principal moments {moments:?})")]
+    /// A moving body's rotational inertia (its link and the links fixed to it) has a negative
+    /// principal moment beyond rounding.
+    #[error("link '{link}' (with the links fixed to it): inertia is not positive semi-definite (principal moments {moments:?})")]
     InertiaNotPositiveDefinite { link: String, moments: [f64; 3] },
     /// The principal moments violate the triangle inequality `I1 + I2 >= I3`.
-    #[error("link '{link}': principal moments {moments:?} violate the triangle inequality")]
+    #[error("link '{link}' (with the links fixed to it): principal moments {moments:?} violate the triangle inequality")]
     InertiaTriangleInequality { link: String, moments: [f64; 3] },
     /// A joint axis is zero or not finite.
     #[error("joint '{joint}' has an invalid axis {axis:?}")]

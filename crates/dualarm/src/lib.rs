@@ -100,5 +100,6 @@ pub use coop::{
 };
 pub use error::DualArmError;
 pub use model::{
-    AxisKind, Body, Joint, JointKind, Link, Model, Sign, URDF_MASS_MAX, URDF_ORIGIN_MAX,
+    AxisKind, Body, Joint, JointKind, Link, LoadOptions, LoadWarning, Model, Sign,
+    INERTIA_NEGATIVE_TOL, URDF_MASS_MAX, URDF_ORIGIN_MAX,
 };

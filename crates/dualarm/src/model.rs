@@ -155,6 +155,8 @@ pub struct Model {
     pub dynamics_links: Vec<usize>,
     /// Gravity in the world frame (default `(0, 0, -9.81)` like MuJoCo).
     pub gravity: Vector3<f64>,
+    /// What the description got away with ([`LoadWarning`]).
+    pub warnings: Vec<LoadWarning>,
 }
 
 const KNOWN_TYPES: [&str; 7] = [
@@ -347,12 +349,7 @@ fn links_and_joints(
     let mut joints: Vec<Joint> = Vec::new();
     for (l, j) in order.iter() {
         let ul = &robot.links[*l];
-        let Inertial {
-            mass,
-            i_in,
-            inertia,
-            com,
-        } = inertial(ul)?;
+        let Inertial { mass, inertia, com } = inertial(ul)?;
         let (kind, parent, joint_name, origin_rot, origin_pos, axis, dof) = match j {
             None => (
                 JointKind::Fixed,
@@ -399,12 +396,6 @@ fn links_and_joints(
                         });
                     }
                     axis = a / n;
-                    if mass == 0.0 && i_in.iter().all(|x| *x == 0.0) {
-                        return Err(DualArmError::MissingInertial {
-                            link: ul.name.clone(),
-                            joint: uj.name.clone(),
-                        });
-                    }
                     let (limited, lower, upper, effort, velocity) = limits(uj)?;
                     dof = Some(joints.len());
                     joints.push(Joint {
@@ -430,16 +421,13 @@ fn links_and_joints(
                 )
             }
         };
-        // Mass checks: negative never; zero allowed only for pure frames (no inertia).
-        let pure_frame = mass == 0.0 && i_in.iter().all(|x| *x == 0.0);
-        if !pure_frame {
-            if mass <= 0.0 {
-                return Err(DualArmError::NonPositiveMass {
-                    link: ul.name.clone(),
-                    mass,
-                });
-            }
-            check_inertia(&ul.name, &inertia)?;
+        // a negative mass never; massless links and point masses are lumped into their
+        // moving body, whose mass and inertia `check_bodies` checks (as pinocchio and MuJoCo)
+        if mass < 0.0 {
+            return Err(DualArmError::NonPositiveMass {
+                link: ul.name.clone(),
+                mass,
+            });
         }
         links.push(Link {
             name: ul.name.clone(),
@@ -469,11 +457,10 @@ fn links_and_joints(
     Ok((links, joints))
 }
 
-/// A link's inertial element: mass, inertia as written (about the com, in the inertial frame),
-/// inertia rotated into the link frame, and the com in the link frame.
+/// A link's inertial element: mass, inertia about the com rotated into the link frame, and the
+/// com in the link frame.
 struct Inertial {
     mass: f64,
-    i_in: Matrix3<f64>,
     inertia: Matrix3<f64>,
     com: Vector3<f64>,
 }
@@ -501,7 +488,6 @@ fn inertial(ul: &urdf_rs::Link) -> Result<Inertial, DualArmError> {
     let r_in = rpy_matrix(&inert.origin.rpy);
     Ok(Inertial {
         mass,
-        i_in,
         inertia: r_in * i_in * r_in.transpose(),
         com: Vector3::from(*inert.origin.xyz),
     })
@@ -676,24 +662,81 @@ fn loop_link(
     k
 }
 
-fn check_inertia(link: &str, i: &Matrix3<f64>) -> Result<(), DualArmError> {
-    let eig = SymmetricEigen::new(*i);
-    let mut m = [eig.eigenvalues[0], eig.eigenvalues[1], eig.eigenvalues[2]];
-    m.sort_by(|a, b| a.total_cmp(b));
-    let scale = m[2].abs().max(1e-300);
-    if m[0] <= 0.0 || m[0] <= 1e-12 * scale {
-        return Err(DualArmError::InertiaNotPositiveDefinite {
-            link: link.into(),
-            moments: m,
-        });
+/// Principal moments of a moving body below `-INERTIA_NEGATIVE_TOL` times its largest are an
+/// error (an indefinite tensor); above it they are rounding in the file and accepted.
+pub const INERTIA_NEGATIVE_TOL: f64 = 1e-6;
+
+/// How strictly [`Model::from_urdf_str_with`] judges a description's inertias.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// Refuse physically inconsistent inertias (the triangle inequality) instead of warning.
+    pub strict: bool,
+}
+
+/// Something a loaded description gets away with (returned, never printed, by the loader).
+#[derive(Debug, Clone, PartialEq)]
+pub enum LoadWarning {
+    /// A moving body's principal moments violate `I1 + I2 >= I3` (no real body has them).
+    TriangleInequality { link: String, moments: [f64; 3] },
+    /// A moving body has mass but no rotational inertia (a point mass on its joint).
+    PointMass { link: String, mass: f64 },
+}
+
+impl std::fmt::Display for LoadWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LoadWarning::TriangleInequality { link, moments } => write!(
+                f,
+                "link '{link}' (with the links fixed to it): principal moments {moments:?} \
+                 violate the triangle inequality (physically inconsistent; loaded as written)"
+            ),
+            LoadWarning::PointMass { link, mass } => write!(
+                f,
+                "link '{link}' (with the links fixed to it): mass {mass:?} kg without rotational \
+                 inertia (a point mass)"
+            ),
+        }
     }
-    if m[0] + m[1] < m[2] * (1.0 - 1e-9) {
-        return Err(DualArmError::InertiaTriangleInequality {
-            link: link.into(),
-            moments: m,
-        });
+}
+
+/// Step 3b: the moving bodies (each with the links fixed to it, as pinocchio and MuJoCo see
+/// them) must have mass and a positive semi-definite inertia about their centre of mass
+/// (within [`INERTIA_NEGATIVE_TOL`]); the triangle inequality and point masses are warnings
+/// (the first an error when `strict`). Massless or inertia-free links on fixed joints are
+/// lumped and never checked alone.
+fn check_bodies(
+    links: &[Link],
+    joints: &[Joint],
+    bodies: &[Body],
+    options: LoadOptions,
+) -> Result<Vec<LoadWarning>, DualArmError> {
+    let mut warnings = Vec::new();
+    for (b, joint) in bodies.iter().zip(joints) {
+        let link = links[b.link].name.clone();
+        if b.mass <= 0.0 {
+            return Err(DualArmError::MissingInertial {
+                link,
+                joint: joint.name.clone(),
+            });
+        }
+        let eig = SymmetricEigen::new(b.inertia_com);
+        let mut m = [eig.eigenvalues[0], eig.eigenvalues[1], eig.eigenvalues[2]];
+        m.sort_by(|a, b| a.total_cmp(b));
+        let scale = m[0].abs().max(m[2].abs());
+        // moments at the level of rounding (e.g. 1e-20 written for 0): no rotational inertia
+        let negligible = 1e-12 * b.mass * (1.0 + b.com.norm_squared());
+        if scale <= negligible {
+            warnings.push(LoadWarning::PointMass { link, mass: b.mass });
+        } else if m[0] < -INERTIA_NEGATIVE_TOL * scale {
+            return Err(DualArmError::InertiaNotPositiveDefinite { link, moments: m });
+        } else if m[0] + m[1] < m[2] * (1.0 - 1e-9) {
+            if options.strict {
+                return Err(DualArmError::InertiaTriangleInequality { link, moments: m });
+            }
+            warnings.push(LoadWarning::TriangleInequality { link, moments: m });
+        }
     }
-    Ok(())
+    Ok(warnings)
 }
 
 impl Model {
@@ -716,10 +759,20 @@ impl Model {
         tcp1: &str,
         tcp2: &str,
     ) -> Result<Self, DualArmError> {
+        Self::from_urdf_file_with(path, tcp1, tcp2, LoadOptions::default())
+    }
+
+    /// [`Model::from_urdf_file`] with `options` (e.g. strict inertia checks).
+    pub fn from_urdf_file_with(
+        path: impl AsRef<std::path::Path>,
+        tcp1: &str,
+        tcp2: &str,
+        options: LoadOptions,
+    ) -> Result<Self, DualArmError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path)
             .map_err(|e| DualArmError::Parse(format!("cannot read {}: {e}", path.display())))?;
-        Self::from_urdf_str(&text, tcp1, tcp2)
+        Self::from_urdf_str_with(&text, tcp1, tcp2, options)
     }
 
     /// Loads a URDF from text; the arms are the chains ending at the frames `tcp1` and `tcp2`.
@@ -745,7 +798,17 @@ impl Model {
     /// assert!((data.mass_matrix[(1, 1)] - 0.51).abs() < 1e-12);
     /// ```
     pub fn from_urdf_str(text: &str, tcp1: &str, tcp2: &str) -> Result<Self, DualArmError> {
-        let robot = match urdf_rs::read_from_string(text) {
+        Self::from_urdf_str_with(text, tcp1, tcp2, LoadOptions::default())
+    }
+
+    /// [`Model::from_urdf_str`] with `options` (e.g. strict inertia checks).
+    pub fn from_urdf_str_with(
+        text: &str,
+        tcp1: &str,
+        tcp2: &str,
+        options: LoadOptions,
+    ) -> Result<Self, DualArmError> {
+        let robot = match urdf_rs::read_from_string(&crate::urdf_locate::dynamics_only(text)) {
             Ok(r) => r,
             Err(e) => {
                 return Err(scan_unknown_joint_type(text).unwrap_or_else(|| {
@@ -756,14 +819,25 @@ impl Model {
                 }))
             }
         };
-        Self::from_urdf(&robot, tcp1, tcp2)
+        Self::from_urdf_with(&robot, tcp1, tcp2, options)
     }
 
     /// Builds the model from a parsed `urdf_rs::Robot`.
     pub fn from_urdf(robot: &urdf_rs::Robot, tcp1: &str, tcp2: &str) -> Result<Self, DualArmError> {
+        Self::from_urdf_with(robot, tcp1, tcp2, LoadOptions::default())
+    }
+
+    /// [`Model::from_urdf`] with `options`.
+    pub fn from_urdf_with(
+        robot: &urdf_rs::Robot,
+        tcp1: &str,
+        tcp2: &str,
+        options: LoadOptions,
+    ) -> Result<Self, DualArmError> {
         let tree = tree(robot)?;
         let (mut links, joints) = links_and_joints(robot, &tree)?;
         let bodies = lump_bodies(&mut links, &joints);
+        let warnings = check_bodies(&links, &joints, &bodies, options)?;
         // links whose poses the dynamics needs: the supports of the moving links
         let mut needed = vec![false; links.len()];
         for b in &bodies {
@@ -782,6 +856,7 @@ impl Model {
             shared_dofs: shared,
             dynamics_links,
             gravity: Vector3::new(0.0, 0.0, -9.81),
+            warnings,
         })
     }
 

@@ -1,6 +1,10 @@
-//! Where a URDF the parser refused went wrong: the parser (urdf-rs) reports "invalid float
-//! literal" or "elements not properly nested" without a place, so the loader scans the text
-//! again and names the line, column, element and attribute (issue: messages that mislead).
+//! URDF text before and after the parser (urdf-rs):
+//! - [`dynamics_only`] blanks the elements the dynamics does not need (visual, collision,
+//!   material, texture, transmission, gazebo), so a malformed one never stops a robot from
+//!   loading (urdf-rs is strict about some of them, e.g. an empty `<texture/>`);
+//! - [`locate`] says where a URDF the parser refused went wrong: the parser reports "invalid
+//!   float literal" or "elements not properly nested" without a place, so the loader scans the
+//!   text again and names the line, column, element and attribute.
 
 use quick_xml::events::{BytesStart, Event};
 use quick_xml::Reader;
@@ -68,6 +72,71 @@ fn check_numbers(e: &BytesStart<'_>) -> Option<String> {
     None
 }
 
+/// Elements of a URDF the dynamics does not read.
+const NOT_DYNAMICS: [&str; 6] = [
+    "visual",
+    "collision",
+    "material",
+    "texture",
+    "transmission",
+    "gazebo",
+];
+
+/// `text` with every [`NOT_DYNAMICS`] element blanked out (bytes replaced by spaces, line
+/// breaks kept, so lines and columns of what remains do not move), or `text` unchanged when
+/// it is not well-formed XML (the parser's error and [`locate`] then describe it).
+pub(crate) fn dynamics_only(text: &str) -> std::borrow::Cow<'_, str> {
+    let mut reader = Reader::from_str(text);
+    let mut cuts: Vec<(usize, usize)> = Vec::new();
+    // (depth at which the skipped element opened, its start byte)
+    let mut skipping: Option<(usize, usize)> = None;
+    let mut depth = 0usize;
+    loop {
+        let start = reader.buffer_position() as usize;
+        let skipped = |e: &BytesStart<'_>| {
+            NOT_DYNAMICS.contains(&&*String::from_utf8_lossy(e.local_name().as_ref()))
+        };
+        match reader.read_event() {
+            Ok(Event::Start(e)) => {
+                if skipping.is_none() && skipped(&e) {
+                    skipping = Some((depth, start));
+                }
+                depth += 1;
+            }
+            Ok(Event::Empty(e)) => {
+                if skipping.is_none() && skipped(&e) {
+                    cuts.push((start, reader.buffer_position() as usize));
+                }
+            }
+            Ok(Event::End(_)) => {
+                depth = depth.saturating_sub(1);
+                if let Some((d, at)) = skipping {
+                    if d == depth {
+                        cuts.push((at, reader.buffer_position() as usize));
+                        skipping = None;
+                    }
+                }
+            }
+            Ok(Event::Eof) => break,
+            Ok(_) => {}
+            Err(_) => return std::borrow::Cow::Borrowed(text),
+        }
+    }
+    if cuts.is_empty() || skipping.is_some() {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut bytes = text.as_bytes().to_vec();
+    for (a, b) in cuts {
+        for c in &mut bytes[a..b] {
+            if *c != b'\n' {
+                *c = b' ';
+            }
+        }
+    }
+    // only whole elements were blanked (ASCII spaces over complete UTF-8 sequences)
+    std::borrow::Cow::Owned(String::from_utf8(bytes).unwrap_or_else(|_| text.to_owned()))
+}
+
 /// Line, column and what is wrong at the first problem the scan finds, or `None` when the
 /// text looks well formed to it (the parser's own message is then all there is).
 pub(crate) fn locate(text: &str) -> Option<String> {
@@ -128,7 +197,29 @@ pub(crate) fn locate(text: &str) -> Option<String> {
 
 #[cfg(test)]
 mod tests {
-    use super::locate;
+    use super::{dynamics_only, locate};
+
+    #[test]
+    fn elements_the_dynamics_does_not_read_are_blanked_in_place() {
+        let t = "<robot name=\"r\">\n  <material name=\"m\">\n    <texture />\n  </material>\n  <link name=\"a\">\n    <visual><geometry><mesh/></geometry></visual>\n    <inertial><mass value=\"1\"/></inertial>\n  </link>\n  <gazebo reference=\"a\"><x/></gazebo>\n</robot>\n";
+        let d = dynamics_only(t);
+        assert_eq!(d.len(), t.len());
+        assert_eq!(d.lines().count(), t.lines().count());
+        for gone in ["material", "texture", "visual", "mesh", "gazebo"] {
+            assert!(!d.contains(gone), "{gone} left in {d}");
+        }
+        // what the dynamics reads stays, in the same lines and columns
+        for kept in [
+            "<link name=\"a\">",
+            "<inertial><mass value=\"1\"/></inertial>",
+            "</robot>",
+        ] {
+            assert_eq!(d.find(kept), t.find(kept), "{kept}");
+        }
+        // not well-formed: unchanged (the parser and `locate` report it)
+        let broken = &t[..t.len() - 12];
+        assert_eq!(dynamics_only(broken), broken);
+    }
 
     const GOOD: &str = "<robot name=\"r\">\n  <link name=\"a\">\n    <inertial><mass value=\"1\"/>\n    <origin xyz=\"0 0 0\" rpy=\"0 0 0\"/></inertial>\n  </link>\n</robot>\n";
 

@@ -123,6 +123,53 @@ fn link_block(text: &str, link: &str) -> (usize, usize) {
 }
 
 #[test]
+fn links_on_fixed_joints_are_checked_with_their_body() {
+    // what public descriptions have (Baxter's massless gripper frame, TIAGo's point-mass tool
+    // link, PR2's placeholder sensor mount): each hangs on a fixed joint and is lumped into
+    // the moving body it is attached to, as pinocchio and MuJoCo do
+    let b = base();
+    let extra = r#"
+  <link name="frame_only"/>
+  <link name="point_mass"><inertial><mass value="0.1"/><origin xyz="0 0 0.01"/>
+    <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>
+  <link name="inconsistent"><inertial><mass value="0.05"/>
+    <inertia ixx="0.0001" ixy="0" ixz="0" iyy="0.0001" iyz="0" izz="0.001"/></inertial></link>
+  <link name="indefinite"><inertial><mass value="0.000001"/>
+    <inertia ixx="0.00000002371" ixy="0.00000006119" ixz="0.00000001179" iyy="0.00000002833" iyz="0.00000000774" izz="0.00000003849"/></inertial></link>
+  <joint name="f1" type="fixed"><parent link="a_link5"/><child link="frame_only"/></joint>
+  <joint name="f2" type="fixed"><parent link="a_link5"/><child link="point_mass"/></joint>
+  <joint name="f3" type="fixed"><parent link="a_link5"/><child link="inconsistent"/></joint>
+  <joint name="f4" type="fixed"><parent link="a_link5"/><child link="indefinite"/></joint>
+</robot>"#;
+    let t = replace_once(&b, "</robot>", extra);
+    let m = load(&t).unwrap();
+    let plain = load(&b).unwrap();
+    // the lumped body is a_link5's with the extra masses
+    let body = |m: &Model| {
+        m.bodies
+            .iter()
+            .find(|x| m.links[x.link].name == "a_link5")
+            .unwrap()
+            .mass
+    };
+    assert!((body(&m) - body(&plain) - 0.150001).abs() < 1e-12);
+    assert!(m.warnings.is_empty(), "{:?}", m.warnings);
+    // elements the dynamics does not read never stop a load, even malformed ones
+    let t = replace_once(
+        &b,
+        "</robot>",
+        r#"<material name="m"><texture/></material><transmission name="t"><x/></transmission>
+  <gazebo><plugin/></gazebo></robot>"#,
+    );
+    let t = replace_once(
+        &t,
+        r#"<link name="a_link5">"#,
+        r#"<link name="a_link5"><visual><geometry><mesh/></geometry></visual><collision/>"#,
+    );
+    assert!(load(&t).is_ok(), "{:?}", load(&t).err());
+}
+
+#[test]
 fn inertial_checks() {
     let b = base();
     // moving link without <inertial>
@@ -143,18 +190,35 @@ fn inertial_checks() {
     assert!(
         matches!(load(&t).unwrap_err(), DualArmError::NonPositiveMass { link, .. } if link == "a_link5")
     );
+    // a moving body without mass (pinocchio would give a singular mass matrix here)
     let t = with(r#"<mass value="0.8"/>"#, r#"<mass value="0"/>"#);
     assert!(
-        matches!(load(&t).unwrap_err(), DualArmError::NonPositiveMass { link, .. } if link == "a_link5")
+        matches!(load(&t).unwrap_err(), DualArmError::MissingInertial { link, .. } if link == "a_link5")
     );
     // not positive definite
     let t = with(r#"ixx="0.004""#, r#"ixx="-0.004""#);
     assert!(
         matches!(load(&t).unwrap_err(), DualArmError::InertiaNotPositiveDefinite { link, .. } if link == "a_link5")
     );
-    // triangle inequality: izz > ixx + iyy
+    // rounding in the file: a negative moment within the tolerance loads
+    let t = with(
+        r#"ixx="0.004" ixy="0.0002" ixz="0.0001" iyy="0.005" iyz="-0.0003" izz="0.003""#,
+        r#"ixx="-0.000000000001" ixy="0" ixz="0" iyy="0.005" iyz="0" izz="0.005""#,
+    );
+    let m = load(&t).unwrap();
+    assert!(m.warnings.is_empty(), "{:?}", m.warnings);
+    // triangle inequality (izz > ixx + iyy): loaded with a warning naming the link, refused
+    // when strict
     let t = with(r#"izz="0.003""#, r#"izz="0.02""#);
-    let err = load(&t).unwrap_err();
+    let m = load(&t).unwrap();
+    assert!(
+        matches!(&m.warnings[..], [LoadWarning::TriangleInequality { link, .. }] if link == "a_link5"),
+        "{:?}",
+        m.warnings
+    );
+    assert!(m.warnings[0].to_string().contains("a_link5"));
+    let strict = LoadOptions { strict: true };
+    let err = Model::from_urdf_str_with(&t, "arm_a_tcp", "arm_b_tcp", strict).unwrap_err();
     assert!(
         matches!(&err, DualArmError::InertiaTriangleInequality { link, .. } if link == "a_link5"),
         "{err}"

@@ -4,21 +4,13 @@
 #![allow(clippy::needless_range_loop)]
 
 mod common;
-use common::{close, repo};
+use common::{arr, close, repo};
 use pbd_dualarm::{
     bias_forces, crba, forward_kinematics, frame_jacobian, frame_pose, rnea, Data, Model,
 };
 use serde_json::Value;
 
 const TOL: f64 = 1e-9;
-
-fn arr(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
 
 fn check_golden(model: &Model, file: &str) {
     let text = std::fs::read_to_string(repo().join(file)).unwrap();

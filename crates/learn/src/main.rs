@@ -178,6 +178,9 @@ fn run_observe(demos: &[Demo], out: &Path, a: &LearnArgs) -> Result<(Learned, f6
         ),
     };
     let quiet = a.quiet;
+    for w in &model.warnings {
+        eprintln!("pbd-learn: {urdf_name}: warning: {w}");
+    }
     let mut settings = LearnSettings::default();
     if let Some(n) = a.basis {
         settings = settings.with_basis(n as usize);

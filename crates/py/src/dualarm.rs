@@ -148,9 +148,16 @@ impl PyModel {
 impl PyModel {
     /// Loads a URDF file; the arms end at the frames `tcp1` (arm 1) and `tcp2` (arm 2).
     #[staticmethod]
-    #[pyo3(signature = (path, tcp1="left_tcp", tcp2="right_tcp", armature=0.0))]
-    fn from_urdf_file(path: &str, tcp1: &str, tcp2: &str, armature: f64) -> PyResult<Self> {
-        let model = da::Model::from_urdf_file(path, tcp1, tcp2).map_err(value_error)?;
+    #[pyo3(signature = (path, tcp1="left_tcp", tcp2="right_tcp", armature=0.0, strict=false))]
+    fn from_urdf_file(
+        path: &str,
+        tcp1: &str,
+        tcp2: &str,
+        armature: f64,
+        strict: bool,
+    ) -> PyResult<Self> {
+        let model = da::Model::from_urdf_file_with(path, tcp1, tcp2, da::LoadOptions { strict })
+            .map_err(value_error)?;
         Ok(Self::wrap(
             model.with_armature(armature).map_err(value_error)?,
         ))
@@ -158,9 +165,16 @@ impl PyModel {
 
     /// Loads a URDF from text.
     #[staticmethod]
-    #[pyo3(signature = (text, tcp1="left_tcp", tcp2="right_tcp", armature=0.0))]
-    fn from_urdf_str(text: &str, tcp1: &str, tcp2: &str, armature: f64) -> PyResult<Self> {
-        let model = da::Model::from_urdf_str(text, tcp1, tcp2).map_err(value_error)?;
+    #[pyo3(signature = (text, tcp1="left_tcp", tcp2="right_tcp", armature=0.0, strict=false))]
+    fn from_urdf_str(
+        text: &str,
+        tcp1: &str,
+        tcp2: &str,
+        armature: f64,
+        strict: bool,
+    ) -> PyResult<Self> {
+        let model = da::Model::from_urdf_str_with(text, tcp1, tcp2, da::LoadOptions { strict })
+            .map_err(value_error)?;
         Ok(Self::wrap(
             model.with_armature(armature).map_err(value_error)?,
         ))
@@ -169,6 +183,12 @@ impl PyModel {
     #[getter]
     fn nv(&self) -> usize {
         self.model.nv()
+    }
+    /// What the description got away with (physically inconsistent inertias, point masses),
+    /// one message per body; `strict=True` at load refuses the former.
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.model.warnings.iter().map(|w| w.to_string()).collect()
     }
     #[getter]
     fn name(&self) -> String {

@@ -2,6 +2,15 @@
 use pbd_dualarm::Model;
 use std::path::PathBuf;
 
+/// A JSON array of numbers (golden files).
+pub fn arr(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }

@@ -346,7 +346,16 @@ impl Controller {
             let t = crate::teach::Teach::new(&cfg.teach, &model, !cfg.looping.paced)?;
             Some(teach::TeachPlayer::new(t, teach_gains, schedule))
         };
-        let mut warnings = Vec::new();
+        let urdf_name = if cfg.urdf.is_empty() {
+            "embedded"
+        } else {
+            &cfg.urdf
+        };
+        let mut warnings: Vec<String> = model
+            .warnings
+            .iter()
+            .map(|w| format!("robot description {urdf_name}: {w}"))
+            .collect();
         let play = if cfg.play.skill.is_empty() {
             None
         } else {
