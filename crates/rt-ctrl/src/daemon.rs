@@ -470,6 +470,25 @@ impl Loop {
             s.log(r);
         }
     }
+
+    /// One tick's records (state, command, reference) and the events it raised, at the tick's
+    /// sequence number and simulated time `sim`.
+    fn record_tick(
+        &mut self,
+        st: &PlantState,
+        cmd: &PlantCommand,
+        reference: &ReferenceSample,
+        sim: f64,
+    ) {
+        self.seq = st.seq;
+        self.sim_time = sim;
+        self.log(Record::State(*st));
+        self.log(Record::Command(*cmd, sim));
+        self.log(Record::Reference(*reference));
+        if !self.events.is_empty() {
+            self.flush_events();
+        }
+    }
     /// The control service's turn (`commands.poll`), then the events it caused are logged;
     /// `true` when it asked the loop to stop.
     fn serve(
@@ -575,21 +594,7 @@ pub fn run_loop(
     let period_ns = cfg.looping.period_us * 1000;
     let mut silence = SilenceMonitor::new(cfg);
     let paced = cfg.looping.paced;
-    if cfg.looping.cpu >= 0 && !pacing::set_affinity(cfg.looping.cpu as usize, false) {
-        eprintln!(
-            "pbd-ctrl: warning: could not pin the loop to CPU {}",
-            cfg.looping.cpu
-        );
-    }
-    let realtime = if paced {
-        let s = pacing::enter_realtime(80);
-        for w in &s.warnings {
-            eprintln!("pbd-ctrl: warning: {w}");
-        }
-        Some(s)
-    } else {
-        None
-    };
+    let realtime = prepare_loop_thread(cfg);
     let mut meter = LoopMeter::new(period_ns);
     let mut st = PlantState::default();
     let mut cmd = PlantCommand::default();
@@ -669,16 +674,9 @@ pub fn run_loop(
         };
         first_sim.get_or_insert(sim);
         last_sim = sim;
-        lp.seq = st.seq;
-        lp.sim_time = sim;
+        lp.record_tick(&st, &cmd, &reference, sim);
         if Mode::from_code(reference.mode).is_some_and(Mode::tracks_a_reference) {
             meter.tracking(reference.tracking_error);
-        }
-        lp.log(Record::State(st));
-        lp.log(Record::Command(cmd, sim));
-        lp.log(Record::Reference(reference));
-        if !lp.events.is_empty() {
-            lp.flush_events();
         }
         if ticks.is_multiple_of(cfg.looping.stats_every_ticks) {
             let window = meter.window(st.seq, sim, ticks);
@@ -706,24 +704,7 @@ pub fn run_loop(
     }
     let wall_s = t_start.elapsed().as_secs_f64();
     let (tracking_rms, tracking_max) = meter.tracking_rms_max();
-    // teach mode: the refined skill is written on stop (off the loop, which has ended)
-    let teach = ctrl.teach_status().map(|st| {
-        let path = (!cfg.teach.save_path.is_empty()).then(|| PathBuf::from(&cfg.teach.save_path));
-        let shown = path.as_ref().map(|p| p.display().to_string());
-        let saved = ctrl.finish_teach(path).and_then(|r| match (r, shown) {
-            (Ok(cycles), Some(p)) => {
-                lp.events.push(EventKind::SkillSaved, cycles as f64);
-                Some(Ok(p))
-            }
-            (Err(e), _) => {
-                eprintln!("pbd-ctrl run: teach: {e}");
-                lp.events.push(EventKind::SaveFailed, 0.0);
-                Some(Err(e))
-            }
-            (Ok(_), None) => None,
-        });
-        (st, saved)
-    });
+    let teach = finish_teach(cfg, ctrl, &mut lp.events);
     lp.events.push(EventKind::Stopped, ticks as f64);
     lp.flush_events();
     let plant_exit = match child {
@@ -755,6 +736,50 @@ pub fn run_loop(
         teach,
         play: ctrl.play_status(),
     })
+}
+
+/// The loop thread's CPU (`loop.cpu`) and, paced, real-time scheduling; what could not be had
+/// is a warning, not an error.
+fn prepare_loop_thread(cfg: &Config) -> Option<pacing::RealtimeStatus> {
+    if cfg.looping.cpu >= 0 && !pacing::set_affinity(cfg.looping.cpu as usize, false) {
+        eprintln!(
+            "pbd-ctrl: warning: could not pin the loop to CPU {}",
+            cfg.looping.cpu
+        );
+    }
+    cfg.looping.paced.then(|| {
+        let s = pacing::enter_realtime(80);
+        for w in &s.warnings {
+            eprintln!("pbd-ctrl: warning: {w}");
+        }
+        s
+    })
+}
+
+/// Teach mode at the end of a run: the refined skill written to `[teach] save_path` (off the
+/// loop, which has ended), with its event; the counters and where it went or why not.
+#[allow(clippy::type_complexity)]
+fn finish_teach(
+    cfg: &Config,
+    ctrl: &mut Controller,
+    events: &mut Events,
+) -> Option<(crate::teach::TeachStatus, Option<Result<String, String>>)> {
+    let status = ctrl.teach_status()?;
+    let path = (!cfg.teach.save_path.is_empty()).then(|| PathBuf::from(&cfg.teach.save_path));
+    let shown = path.as_ref().map(|p| p.display().to_string());
+    let saved = ctrl.finish_teach(path).and_then(|r| match (r, shown) {
+        (Ok(cycles), Some(p)) => {
+            events.push(EventKind::SkillSaved, cycles as f64);
+            Some(Ok(p))
+        }
+        (Err(e), _) => {
+            eprintln!("pbd-ctrl run: teach: {e}");
+            events.push(EventKind::SaveFailed, 0.0);
+            Some(Err(e))
+        }
+        (Ok(_), None) => None,
+    });
+    Some((status, saved))
 }
 
 impl Events {
