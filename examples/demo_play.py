@@ -8,7 +8,8 @@ speed with the stiffness adapted by eq. 33-34 and the W_a schedule) on a few ran
 the plant's ground truth (``pbd_sim.trials``). Prints the outcome table, writes
 ``out/play_trials.{csv,json,png}`` and, from the log of the first refined trial, a figure like
 the paper's Fig. 7 and 8 (``out/fig8_play.png``: stiffness K(x) and W_a along the run, the
-relative force, the joint velocities of both arms). Exits 0 when the trials ran.
+relative force, the joint velocities of both arms), and films the first scene once more
+(``out/final_assembly.mp4``, rendered offscreen by the plant). Exits 0 when the trials ran.
 """
 
 from __future__ import annotations
@@ -90,6 +91,14 @@ def main(argv=None) -> int:
     logs = sorted(work.glob(f"adaptive-{seeds[0]}-*.mcap"))
     if logs:
         files.append(fig8(logs[0], out))
+    # the first scene once more, filmed (offscreen; EGL without a display)
+    mp4 = out / "final_assembly.mp4"
+    filmed = trials.run_trial(a.binary, skills["refined"], seeds[0], "adaptive", trials.VARIANTS["adaptive"].play,
+                              work, record=mp4)
+    if mp4.exists():
+        files.append(mp4)
+    print(f"play: filmed seed {seeds[0]} again: {'ASSEMBLED' if filmed.success else 'failed'}"
+          f"{'; fault ' + filmed.fault if filmed.fault else ''}")
     print("play: " + ", ".join(str(f) for f in files))
     return 0 if all(r.fault is None or "exit" not in r.fault for r in results) else 1
 

@@ -5,6 +5,7 @@
                       [--teach-plan plan.json --truth-path path.json [--stop-when-done]]
                       [--fixture-stiffness 2000|20000|none] [--fixture-trace]
                       [--randomise SEED [--randomise-ranges ranges.json]] [--stop-after-release S]
+                      [--record out/run.mp4 [--record-fps 30] [--record-size 640x480] [--record-camera NAME]]
 
 Start the controller first or after (the plant waits ``--connect-timeout`` seconds for its
 ports), e.g. ``target/release/pbd-ctrl echo-hold --prefix pbd/run1``. The operator profile is
@@ -18,6 +19,10 @@ With ``--teach-plan`` and ``--truth-path`` (both, instead of ``--operator``) a s
 following the plan; ``--stop-when-done`` ends the run when the plan is finished. The calibration
 fixture (a spring-loaded plate, :class:`pbd_sim.scene.FixtureParams`) has
 ``--fixture-stiffness`` N/m (default 2000; ``none``: no fixture).
+
+``--record out/run.mp4`` renders the run offscreen into an MP4 (:mod:`pbd_sim.video`: MuJoCo's
+renderer, EGL where there is no display; a frame each ``1 / --record-fps`` simulated seconds, from
+the default front view or a camera of the model). ``--viewer`` needs a display and says so.
 
 ``--randomise SEED`` runs the scene :func:`pbd_sim.randomise.sample` draws for the seed (grasp
 offsets, pedestal position, friction, clearance; ``docs/randomisation.md``), within the default
@@ -39,14 +44,21 @@ import argparse
 import json
 import sys
 
-import numpy as np
+from . import video
 
-from .ground_truth import ContactMonitor
-from .ipc import PlantEndpoint, run_lockstep
-from .operator import TeachingOperator
-from .plant import OperatorProfile, Plant, PlantConfig, SequenceError
-from .randomise import Ranges, sample
-from .scene import FIXTURE_STIFFNESS_SOFT, PEDESTAL, TUBE_A, TUBE_B
+# MuJoCo picks its GL backend when it is imported (by the modules below): headless, a recording
+# renders with EGL
+if "--record" in sys.argv:
+    video.use_egl_without_display()
+
+import numpy as np  # noqa: E402
+
+from .ground_truth import ContactMonitor  # noqa: E402
+from .ipc import PlantEndpoint, run_lockstep  # noqa: E402
+from .operator import TeachingOperator  # noqa: E402
+from .plant import OperatorProfile, Plant, PlantConfig, SequenceError  # noqa: E402
+from .randomise import Ranges, sample  # noqa: E402
+from .scene import FIXTURE_STIFFNESS_SOFT, PEDESTAL, TUBE_A, TUBE_B  # noqa: E402
 
 
 class ReleaseStop:
@@ -162,7 +174,21 @@ def main(argv: list[str] | None = None) -> int:
                     help="end the run S seconds after both hands have released their parts")
     ap.add_argument("--randomise", type=int, metavar="SEED", help="randomise the scene with this seed")
     ap.add_argument("--randomise-ranges", metavar="FILE", help="ranges of the randomisation, JSON (needs --randomise)")
+    ap.add_argument("--record", metavar="MP4", help="render the run offscreen into this MP4 file")
+    ap.add_argument("--record-fps", type=float, default=30.0, help=f"frames per simulated second (1..{video.MAX_FPS:g})")
+    ap.add_argument("--record-size", default="640x480", help="WIDTHxHEIGHT, even numbers (default 640x480)")
+    ap.add_argument("--record-camera", metavar="NAME", help="a camera of the model (default: the front view)")
     a = ap.parse_args(argv)
+    if a.viewer and not video.has_display():
+        ap.error("--viewer needs a display (DISPLAY is not set); --record out/run.mp4 renders offscreen")
+    if (a.record_camera or a.record_fps != 30.0 or a.record_size != "640x480") and not a.record:
+        ap.error("--record-fps, --record-size and --record-camera need --record")
+    record_size = None
+    if a.record:
+        try:
+            record_size = video.parse_size(a.record_size)
+        except ValueError as e:
+            ap.error(str(e))
     if (a.teach_plan is None) != (a.truth_path is None):
         ap.error("--teach-plan and --truth-path go together")
     if a.teach_plan and a.operator:
@@ -207,6 +233,13 @@ def main(argv: list[str] | None = None) -> int:
         plant.model.opt.timestep = a.timestep
     ep = PlantEndpoint(a.prefix, spin=a.spin)
     hooks = [ViewerHook(plant)] if a.viewer else []
+    recorder = None
+    if a.record:
+        try:
+            recorder = video.VideoRecorder(plant, a.record, a.record_fps, record_size, a.record_camera)
+        except (ValueError, RuntimeError, OSError) as e:
+            ap.error(f"--record: {e}")
+        hooks.append(recorder)
     trace = FixtureTrace() if a.fixture_trace and plant.fixture() is not None else None
     if trace is not None:
         hooks.append(trace)
@@ -235,6 +268,8 @@ def main(argv: list[str] | None = None) -> int:
         error = f"{type(e).__name__}: {e}"
     finally:
         ep.close()
+        if recorder is not None:
+            recorder.close()
     ins = plant.insertion()
     seat = plant.seat()
     summary = {
@@ -260,6 +295,8 @@ def main(argv: list[str] | None = None) -> int:
     }
     fx = plant.fixture()
     summary["fixture"] = None if fx is None else fx.as_dict()
+    if recorder is not None:
+        summary["video"] = {"path": a.record, "frames": recorder.frames, "fps": a.record_fps}
     if trace is not None:
         summary["fixture_trace"] = trace.rows
     if teacher is not None:

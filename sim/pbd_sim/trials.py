@@ -109,12 +109,14 @@ def _toml_value(v) -> str:
 
 def scenario(skill: pathlib.Path, play: dict, prefix: str, plant_json: pathlib.Path, seed: int,
              ranges: pathlib.Path | None = None, log: pathlib.Path | None = None,
-             release_settle_s: float = 1.0) -> str:
-    """The ``pbd-ctrl`` scenario (TOML) of one trial."""
+             release_settle_s: float = 1.0, record: pathlib.Path | None = None) -> str:
+    """The ``pbd-ctrl`` scenario (TOML) of one trial (``record``: an MP4 of it, rendered by
+    the plant)."""
     args = ["--json", str(plant_json), "--randomise", str(seed), "--stop-after-release", str(release_settle_s)]
     if ranges is not None:
         args += ["--randomise-ranges", str(ranges)]
     lines = ['mode = "play"', "[plant]", f"duration = {MAX_SIM_S}", f"args = {_toml_value(args)}",
+             f"record = {json.dumps(str(record) if record else '')}",
              f"prefix = {json.dumps(prefix)}", "[log]", f"path = {json.dumps(str(log) if log else '')}",
              "[gains]", *(f"{k} = {_toml_value(v)}" for k, v in TRIAL_GAINS.items()),
              "[payload]", *(f"{k} = {_toml_value(v)}" for k, v in TRIAL_PAYLOAD.items()),
@@ -129,10 +131,11 @@ def _fault(variant: str, seed: int, why: str, wall: float) -> TrialResult:
 
 def run_trial(binary: str, skill: str | pathlib.Path, seed: int, variant: str = "adaptive", play: dict | None = None,
               work: str | pathlib.Path | None = None, ranges: str | pathlib.Path | None = None,
-              log: bool = False, cwd: str | pathlib.Path | None = None) -> TrialResult:
+              log: bool = False, cwd: str | pathlib.Path | None = None,
+              record: str | pathlib.Path | None = None) -> TrialResult:
     """Plays `skill` on the scene of `seed` (``play``: ``[play]`` settings) and scores it.
     `work`: the folder for the trial's files (a temporary one by default); `log`: also write
-    the MCAP log there; `cwd`: where ``pbd-ctrl`` runs (default: the repository, whose
+    the MCAP log there; `record`: an MP4 of the trial; `cwd`: where ``pbd-ctrl`` runs (default: the repository, whose
     ``.venv`` its default plant command uses). Never raises for what happens in the trial
     (faults are results)."""
     work = pathlib.Path(work) if work else pathlib.Path(os.environ.get("TMPDIR", "/tmp")) / "pbd-trials"
@@ -142,7 +145,8 @@ def run_trial(binary: str, skill: str | pathlib.Path, seed: int, variant: str = 
     cfg = work / f"{tag}.toml"
     cfg.write_text(scenario(pathlib.Path(skill).resolve(), play or {}, f"pbd-trial/{os.getpid()}-{tag}", plant_json,
                             seed, pathlib.Path(ranges).resolve() if ranges else None,
-                            work / f"{tag}.mcap" if log else None))
+                            work / f"{tag}.mcap" if log else None,
+                            record=pathlib.Path(record).resolve() if record else None))
     t0 = time.monotonic()
     try:
         run = subprocess.run([binary, "run", "--config", str(cfg)], capture_output=True, text=True,

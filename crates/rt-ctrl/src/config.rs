@@ -188,6 +188,8 @@ pub struct PlantConfig {
     pub prefix: String,
     /// Busy-poll on both sides.
     pub spin: bool,
+    /// An MP4 of the run, rendered offscreen by the plant (`--record`; "" none).
+    pub record: String,
 }
 
 /// The Python that runs the plant by default: the active virtual environment's
@@ -215,6 +217,7 @@ impl Default for PlantConfig {
             duration: 5.0,
             prefix: String::new(),
             spin: false,
+            record: String::new(),
         }
     }
 }

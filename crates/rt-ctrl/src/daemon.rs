@@ -249,6 +249,9 @@ impl PlantChild {
         if p.spin {
             argv.push("--spin".into());
         }
+        if !p.record.is_empty() {
+            argv.extend(["--record".to_string(), p.record.clone()]);
+        }
         argv.extend(p.args.iter().cloned());
         let mut cmd = Command::new(&argv[0]);
         cmd.args(&argv[1..]).stdin(Stdio::null());
