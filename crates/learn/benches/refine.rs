@@ -1,7 +1,9 @@
 //! The teaching worker's re-encode at a turn (docs/teaching.md, "re-encoding"): blend the
-//! recorded stretch into the nominal path (eq. 19-20), fit forward and reverse SS-DMPs
-//! (eq. 6-16) and the path tangents of eq. 18, on the embedded demonstrations' LfO skill at
-//! the default teach grid (100 samples per nominal second).
+//! recorded stretch into the nominal path (eq. 19-20), update the path tangents of eq. 18
+//! where it changed, and fit forward and reverse SS-DMPs (eq. 6-16) with the basis and
+//! regressions built once per session; on the embedded demonstrations' LfO skill at the
+//! default teach grid (100 samples per nominal second). `reencode_encode` and
+//! `reencode_tangents` are the same steps done from scratch, as before.
 use criterion::{criterion_group, criterion_main, Criterion};
 use pbd_dmp::DmpFitter;
 use pbd_learn::config::ConfigSettings;

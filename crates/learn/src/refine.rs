@@ -122,8 +122,8 @@ impl NominalPath {
     /// part of an insertion the operator could not reach yet follows the corrected mouth
     /// instead of heading for the walls. Samples of other stretches are not touched by that.
     /// The path's start is pinned: the weight ramps up from 0 over its first `extend` samples
-    /// (the skill starts where its initial configuration puts the robot). Returns how many
-    /// range of samples that changed (empty when none did).
+    /// (the skill starts where its initial configuration puts the robot). Returns the range of
+    /// samples that changed (empty when none did).
     pub fn blend_in(
         &mut self,
         recorded: &[(usize, CoopPose)],
