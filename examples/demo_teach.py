@@ -37,7 +37,7 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 S_REL, S_ABS = 4.0, 8.4  # truth path's insertion points (ends of the two insertion segments)
 
 # the operator's settings: integral correction (a person keeps pushing until it looks right)
-OPERATOR = {"k_ri": 100.0, "k_ci": 4000.0}
+OPERATOR = {"k_ri": 100.0, "k_ci": 4000.0, "yield_weight": 1.0}
 # teach mode: the controller's defaults (k_rot 20 N m/rad per hand: 10 N m turns a hand by
 # ~29 deg, enough for the ~20 deg of the LfO skill at the relative insertion; lower k_rot made
 # the direction detection chatter, see the report)
@@ -135,7 +135,7 @@ def write_truth(out: pathlib.Path) -> dict:
 
 
 def teach_session(a, out: pathlib.Path, tag: str, skill: pathlib.Path, plan: dict, duration: float,
-                  truth: str = "truth_path.json"):
+                  truth: str = "truth_path.json", teach: dict | None = None):
     plan_path, plant_json = out / f"{tag}_plan.json", out / f"{tag}_plant.json"
     plan_path.write_text(json.dumps(plan))
     plant_json.unlink(missing_ok=True)
@@ -147,7 +147,7 @@ def teach_session(a, out: pathlib.Path, tag: str, skill: pathlib.Path, plan: dic
         f'prefix = "{a.prefix}-{tag}"', "[log]", f'path = "{out / f"{tag}.mcap"}"',
         "[payload]", "left_mass = 0.15", "left_com = [0.04, 0.0, 0.0]", "right_mass = 0.12",
         "right_com = [0.04, 0.0, 0.0]", "[teach]", f'skill = "{skill}"', f'save_path = "{saved}"',
-    ] + [f"{k} = {json.dumps(v)}" for k, v in TEACH.items()]
+    ] + [f"{k} = {json.dumps(v)}" for k, v in {**TEACH, **(teach or {})}.items()]
     scenario = out / f"{tag}_scenario.toml"
     scenario.write_text("\n".join(lines) + "\n")
     p = subprocess.run([a.binary, "run", "--config", str(scenario)], cwd=ROOT, capture_output=True, text=True,
@@ -347,8 +347,10 @@ def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: st
     speed_mcap = None
     if speed_pass:
         taught = speed_path(skill_path(refined, out, "taught_path.json"), truth, out, (b[0] - 0.9, b[0] - 0.5))
+        # the speed pass records nu(x) and leaves the refined path as it is (zeta = 0: a push
+        # across the path while the teacher runs along it is no correction)
         s2, p2, final = teach_session(a, out, "speed", refined, speed_plan(taught["boundaries"]), 60.0,
-                                      truth="speed_path.json")
+                                      truth="speed_path.json", teach={"zeta": 0.0})
         speed_mcap = out / "speed.mcap"
         o2 = p2["operator"]
         sweep = [r for r in o2["log"] if r["action"] == "advance"] or o2["log"][-1:]

@@ -389,6 +389,11 @@ class OperatorConfig:
     #: integral gains of the correction (a person keeps pushing until the pose looks right):
     #: the integrated push is bounded by the human limits (anti-windup) and decays with
     #: ``leak`` [1/s] when the step does not correct
+    #: how much a hand's push along the path follows where the robot actually moves when it
+    #: goes forward (a person feels which way it yields) instead of the truth path's tangent
+    #: alone: the along direction is ``t_truth + yield_weight * d_robot`` (0: the truth alone)
+    yield_weight: float = 0.0
+    yield_time: float = 0.3  #: time constant of the observed motion direction [s]
     k_ci: float = 0.0  #: lateral [N/(m s)]
     k_ri: float = 0.0  #: rotational [N m/(rad s)]
     leak: float = 2.0
@@ -411,8 +416,9 @@ class OperatorConfig:
             raise ValueError(f"{where}: trace_every must be a non-negative integer, got {self.trace_every!r}")
         for f in ("b_v", "k_c", "d_c", "k_r", "d_r", "rot_weight", "jam_progress", "backoff", "k_ci", "k_ri", "leak"):
             _finite(where, f, getattr(self, f), 0.0)
+        _finite(where, "yield_weight", self.yield_weight, 0.0, 10.0)
         _finite(where, "push", self.push, 0.0, self.max_force)
-        for f in ("window", "step_timeout", "jam_window", "backoff_timeout"):
+        for f in ("window", "step_timeout", "jam_window", "backoff_timeout", "yield_time"):
             _finite(where, f, getattr(self, f), 0.0, lo_open=True)
 
 
@@ -525,6 +531,7 @@ class TeachingOperator:
         self.max_moment_rate = [0.0, 0.0]
         self.time = 0.0
         self._int = np.zeros((2, 6))  # integrated correction (force, moment) per hand
+        self._yield = np.zeros((2, 3))  # each hand's recent direction of forward motion (unit or 0)
         self._updates = 0
         self._sites = None
         #: ground-truth trace (every ``trace_every`` updates): time, progress, step, B's tip
@@ -612,6 +619,7 @@ class TeachingOperator:
         self.time = t
         obs = self._observe(plant)
         (p1, q1, _, _, _), (p2, q2, _, _, _) = obs
+        self._observe_yield(obs)
         tr = self.truth
         self.progress = tr.locate(p1, q1, p2, q2, self.progress, self.cfg.window)
         wanted = self._advance_plan(t)
@@ -626,6 +634,20 @@ class TeachingOperator:
         self._updates += 1
         if self.cfg.trace_every and self._sites is not None and self._updates % self.cfg.trace_every == 0:
             self._record_trace(plant, t)
+
+    def _observe_yield(self, obs) -> None:
+        """Low-passes each hand's direction of motion while it moves forward along the stroke
+        (``direction``), what a person pushing feels the robot yield to."""
+        if self.cfg.yield_weight <= 0.0 or self._direction == 0:
+            return
+        a = min(1.0, self._dt_op / self.cfg.yield_time)
+        for i in range(2):
+            v = obs[i][2] * self._direction
+            n = _norm(v)
+            if n > TruthPath.STILL_SPEED:
+                y = self._yield[i] + a * (v / n - self._yield[i])
+                ny = _norm(y)
+                self._yield[i] = y / ny if ny > 1e-9 else y
 
     def _start_step(self, t: float) -> None:
         st = self.steps[self.step_index]
@@ -733,6 +755,11 @@ class TeachingOperator:
                 vn = _norm(vt[i])
                 if vn > 0.05 * vmax and vn > TruthPath.STILL_SPEED * 0.5:
                     tang = direction * vt[i] / vn
+                    if cfg.yield_weight > 0.0 and _norm(self._yield[i]) > 0.5:
+                        mix = tang + cfg.yield_weight * direction * self._yield[i]
+                        nm = _norm(mix)
+                        if nm > 1e-6:
+                            tang = mix / nm
                     along = cfg.b_v * (speed * vn - float(v @ tang)) + ff * speed * vn / vmax
                     f += along * tang
             if correct:

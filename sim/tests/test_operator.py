@@ -305,3 +305,36 @@ def test_lockstep_with_the_teaching_operator_equals_plain_steps(truth):
         b.step2()
     assert np.array_equal(a.data.qpos, b.data.qpos) and np.array_equal(a.data.xfrc_applied, b.data.xfrc_applied)
     assert a.operator._ticks == 600 and np.abs(a.operator.output).max() > 1.0
+
+
+def test_the_push_along_the_path_follows_where_the_robot_yields(truth):
+    """yield_weight: the along-path push of each hand points along the truth tangent plus the
+    direction the hand has moved going forward (low-passed), normalised; 0 keeps the tangent."""
+    s0 = 1.2
+    k = truth.index(s0)
+    kt = truth.ahead[k]
+    pose = truth.pose(s0)
+    for w in (0.0, 1.0):
+        op = TeachingOperator(truth, [{"action": "advance", "to": 3.0, "speed": 1.0, "correct": False}],
+                              config=OperatorConfig(yield_weight=w))
+        op._direction, op.progress, op._dt_op = 1, s0, 0.005  # (bound to a plant: 10 ticks of 0.5 ms)
+        obs, moved = [], []
+        for i in range(2):
+            t = truth.v1[kt] if i == 0 else truth.v2[kt]
+            t = t / np.linalg.norm(t)
+            d = np.cross(t, [0.0, 0.0, 1.0])
+            d /= np.linalg.norm(d)  # the hand moves across the truth tangent
+            moved.append((t, d))
+            obs.append((pose[2 * i], pose[2 * i + 1], 0.05 * d, np.zeros(3), pose[2 * i]))
+        for _ in range(400):  # 2 s of operator updates: the observed direction has settled
+            op._observe_yield(obs)
+        wrench = op._push(obs, 1, 1.0, False, None)
+        checked = 0
+        for i, (t, d) in enumerate(moved):
+            f = wrench[i, :3]
+            if np.linalg.norm(f) < 1e-9:
+                continue  # a hand that stands still on the truth path gets no push
+            expected = t if w == 0.0 else (t + d) / np.linalg.norm(t + d)
+            assert np.allclose(f / np.linalg.norm(f), expected, atol=1e-3), (w, i, f, expected)
+            checked += 1
+        assert checked >= 1
