@@ -118,6 +118,9 @@ def scenario(skill: pathlib.Path, play: dict, prefix: str, plant_json: pathlib.P
     lines = ['mode = "play"', "[plant]", f"duration = {MAX_SIM_S}", f"args = {_toml_value(args)}",
              f"record = {json.dumps(str(record) if record else '')}",
              f"prefix = {json.dumps(prefix)}", "[log]", f"path = {json.dumps(str(log) if log else '')}",
+             # a recorded trial's plant renders a frame in tens of milliseconds (more under load):
+             # a longer silence before the watchdog acts (2 s instead of 100 ms)
+             *(["[watchdog]", "timeout_ticks = 4000"] if record else []),
              "[gains]", *(f"{k} = {_toml_value(v)}" for k, v in TRIAL_GAINS.items()),
              "[payload]", *(f"{k} = {_toml_value(v)}" for k, v in TRIAL_PAYLOAD.items()),
              "[play]", f"skill = {json.dumps(str(skill))}", *(f"{k} = {_toml_value(v)}" for k, v in play.items())]

@@ -74,6 +74,10 @@ class VideoRecorder:
         except Exception as e:  # noqa: BLE001 - MuJoCo raises plain exceptions for GL failures
             raise RuntimeError(f"offscreen rendering is not available ({e}); without a display set "
                                "MUJOCO_GL=egl before starting Python") from e
+        # the first render compiles the GL state (hundreds of ms): done here, before the
+        # lockstep loop (a controller takes a long silence of its plant for a fault)
+        self.renderer.update_scene(plant.data, camera=self.camera)
+        self.renderer.render()
         self.path, self.fps = path, fps
         self.writer = imageio_ffmpeg.write_frames(path, (w, h), fps=fps, macro_block_size=1)
         self.writer.send(None)  # start the encoder
