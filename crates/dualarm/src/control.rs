@@ -491,6 +491,19 @@ pub fn null_space_projector(
     Ok(DMatrix::identity(h.nrows(), h.nrows()) - jp * j)
 }
 
+/// An output buffer of one value per dof.
+fn check_out(out: &[f64], nv: usize) -> Result<(), DualArmError> {
+    if out.len() == nv {
+        Ok(())
+    } else {
+        Err(DualArmError::WrongLength {
+            what: "out",
+            expected: nv,
+            got: out.len(),
+        })
+    }
+}
+
 /// Secondary joint velocity for joint-limit avoidance (eq. 30's `qdot_0`): the negative
 /// gradient of `w(q) = 1/2 sum ((q_i - qmid_i) / (qmax_i - qmin_i))^2`, scaled by `gain`;
 /// zero for unlimited joints. Writes into `out` (length nv).
@@ -501,13 +514,7 @@ pub fn joint_limit_velocity(
     out: &mut [f64],
 ) -> Result<(), DualArmError> {
     check_vec("q", q, model.nv())?;
-    if out.len() != model.nv() {
-        return Err(DualArmError::WrongLength {
-            what: "out",
-            expected: model.nv(),
-            got: out.len(),
-        });
-    }
+    check_out(out, model.nv())?;
     for (i, j) in model.joints.iter().enumerate() {
         out[i] = if j.limited {
             let range = j.upper - j.lower;
@@ -533,13 +540,7 @@ pub fn joint_limit_band_velocity(
     out: &mut [f64],
 ) -> Result<(), DualArmError> {
     check_vec("q", q, model.nv())?;
-    if out.len() != model.nv() {
-        return Err(DualArmError::WrongLength {
-            what: "out",
-            expected: model.nv(),
-            got: out.len(),
-        });
-    }
+    check_out(out, model.nv())?;
     if !(gain.is_finite() && margin.is_finite() && gain >= 0.0 && margin >= 0.0) {
         return Err(DualArmError::InvalidArgument {
             what: "joint-limit band",
@@ -644,13 +645,7 @@ pub fn singularity_avoidance_velocity(
 ) -> Result<(), DualArmError> {
     let nv = model.nv();
     check_vec("q", q, nv)?;
-    if out.len() != nv {
-        return Err(DualArmError::WrongLength {
-            what: "out",
-            expected: nv,
-            got: out.len(),
-        });
-    }
+    check_out(out, nv)?;
     fk_unchecked(model, data, q);
     coop_update(model, data, None, None);
     out.fill(0.0);
