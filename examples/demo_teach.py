@@ -9,13 +9,13 @@ pass), the path error of the skill at both insertion points before and after ref
 refined skill in mode ``dmp`` (as ``examples/demo_skill.py``) with the insertion and seat
 outcome by ground truth. Exits 0 when everything ran, whatever the assembly outcome.
 
-The session is also the speed-learning pass: the teacher pushes from the start to the end
-(forward and back), slow at both insertions and faster in between, and the last forward
-stroke's speed at each sample becomes the skill's nu(x) (eq. 16). ``--speed-pass`` adds a
-separate speed sweep on the refined skill (a second session: the snap-fit latch makes the
-insertion irreversible, so the operator cannot go back to the start in the first one); in
-the plant that sweep often jams at A's mouth and its corrections can spoil the refined
-insertion, so it is off by default.
+Then the speed-learning pass (paper section III, last paragraph): a second session on the
+refined skill in which the teacher pushes the robot once from the start past the absolute
+insertion, fast in free space and at 1.5 times the demonstration's pace at both insertions,
+along the path just taught; each sample's speed becomes the skill's nu(x) (eq. 16). It is a
+second session because the snap-fit latch makes the relative insertion irreversible (the
+first session cannot go back to the start). ``--no-speed-pass`` leaves nu(x) as the
+refinement session's forward strokes recorded it (slow: the teacher corrects at half speed).
 """
 
 from __future__ import annotations
@@ -66,21 +66,26 @@ def refinement_plan(b) -> dict:
     ], "config": OPERATOR}
 
 
+# the speed pass: the refined path stays as it is (zeta = 0), the robot holds it at the
+# playback's stiffness (per hand 1000 N/m, 60 N m/rad: at the teaching stiffness the pushes
+# along the path twisted the hands 16 deg off at A's mouth and the insertion jammed), and the
+# teacher may ask for up to 3 times the demonstration's speed
+SPEED_TEACH = {"zeta": 0.0, "nu_max": 3.0, "k_pos": 1000.0, "k_rot": 60.0}
+
+
 def speed_plan(b) -> dict:
-    """One sweep from the start to the end of the absolute insertion: fast in free space, slow
-    at both insertions; nu(x), the wrenches and the environment stiffness are recorded. The
-    operator guides across the path as they push from shortly before A's mouth on
-    (``correct``: at the teaching stiffness the parts meet A's mouth and the pedestal's peg
-    off-centre otherwise; in free space a guiding push that runs ahead of the robot would drag
-    it off its path); a back-off on a jam is a turn (a blend, as any correction). ``b``: the
-    ends of the refined skill's segments (its nominal time: the operator pushes along the path
-    it has just taught, see ``skill_path``)."""
-    profile = [[0.0, 1.5], [b[0] - 0.4, 1.5], [b[0], 0.5], [b[1], 0.5], [b[1] + 0.3, 1.5],
-               [b[2] - 0.3, 1.5], [b[2], 0.5], [b[3], 0.5]]
+    """One sweep from the start to just past the end of the absolute insertion (so the
+    teacher is still at pace there) along the path just taught: 3 times the demonstration's
+    pace in free space, 1.5 times at both insertions; nu(x), the wrenches and the environment
+    stiffness are recorded. No guiding across the path (``correct`` off): the path is taught,
+    and a guiding push towards a pose ahead of the robot drags the parts ahead of the phase
+    (the phase then stalls at the latch). ``b``: the ends of the refined skill's segments (its
+    nominal time, see ``skill_path``)."""
+    profile = [[0.0, 3.0], [b[0] - 0.5, 3.0], [b[0] - 0.1, 1.5], [b[1], 1.5], [b[1] + 0.3, 3.0],
+               [b[2] - 0.4, 3.0], [b[2], 1.5], [b[3] + 0.3, 1.5]]
     return {"steps": [
         {"action": "pause", "duration": 3.7},
-        {"action": "advance", "to": b[0] - 0.4, "correct": False, "timeout": 10.0, "speed_profile": profile},
-        {"action": "advance", "to": b[3], "correct": True, "timeout": 25.0, "speed_profile": profile},
+        {"action": "advance", "to": b[3] + 0.3, "correct": False, "timeout": 25.0, "speed_profile": profile},
         {"action": "pause", "duration": 0.3},
     ], "config": OPERATOR}
 
@@ -100,30 +105,6 @@ def skill_path(skill: pathlib.Path, out: pathlib.Path, name: str) -> dict:
             "q2": [a[3].tolist() for a in arms], "boundaries": ends}
     (out / name).write_text(json.dumps(path))
     return path
-
-
-def speed_path(taught: dict, truth: dict, out: pathlib.Path, splice: tuple[float, float]) -> dict:
-    """The path the teacher pushes along in the speed pass: the path they have just taught
-    (``taught``, a person knows it) in free space, fading over ``splice`` (nominal times) into
-    the task's ground truth where the parts meet (a person sees the parts: at the taught
-    path's remaining 1-2 deg the 1 mm clearance would jam)."""
-    t = np.asarray(taught["t"])
-    tt = np.asarray(truth["t"])
-    mixed = {"t": taught["t"], "boundaries": taught["boundaries"]}
-    u = np.clip((t - splice[0]) / (splice[1] - splice[0]), 0.0, 1.0)[:, None]
-    for k in ("p1", "p2"):
-        at = np.asarray(taught[k])
-        gt = np.stack([np.interp(t, tt, np.asarray(truth[k])[:, i]) for i in range(3)], axis=1)
-        mixed[k] = ((1 - u) * at + u * gt).tolist()
-    for k in ("q1", "q2"):
-        at = np.asarray(taught[k])
-        gq = np.asarray(truth[k])
-        gt = np.stack([np.interp(t, tt, gq[:, i]) for i in range(4)], axis=1)
-        gt *= np.sign(np.sum(gt * at, axis=1, keepdims=True) + 1e-12)  # same hemisphere
-        q = (1 - u) * at + u * gt
-        mixed[k] = (q / np.linalg.norm(q, axis=1, keepdims=True)).tolist()
-    (out / "speed_path.json").write_text(json.dumps(mixed))
-    return mixed
 
 
 def write_truth(out: pathlib.Path) -> dict:
@@ -317,7 +298,7 @@ def figures(out: pathlib.Path, teach_mcap: pathlib.Path, speed_mcap: pathlib.Pat
     return written
 
 
-def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: str, speed_pass: bool = False,
+def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: str, speed_pass: bool = True,
                    report=print) -> dict:
     """The whole refinement of `lfo` (a skill file) with the simulated teacher: the teaching
     session, the speed pass, the autonomous playback of the refined skill. Returns the
@@ -346,11 +327,9 @@ def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: st
     final = refined
     speed_mcap = None
     if speed_pass:
-        taught = speed_path(skill_path(refined, out, "taught_path.json"), truth, out, (b[0] - 0.9, b[0] - 0.5))
-        # the speed pass records nu(x) and leaves the refined path as it is (zeta = 0: a push
-        # across the path while the teacher runs along it is no correction)
+        taught = skill_path(refined, out, "taught_path.json")
         s2, p2, final = teach_session(a, out, "speed", refined, speed_plan(taught["boundaries"]), 60.0,
-                                      truth="speed_path.json", teach={"zeta": 0.0})
+                                      truth="taught_path.json", teach=SPEED_TEACH)
         speed_mcap = out / "speed.mcap"
         o2 = p2["operator"]
         sweep = [r for r in o2["log"] if r["action"] == "advance"] or o2["log"][-1:]
@@ -358,9 +337,9 @@ def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: st
         res["teach_time_s"] += p2["sim_time"]
         res["reencode_ms"] += reencode_ms(speed_mcap)
         report(f"teach: speed pass on the refined skill: {p2['sim_time']:.1f} s simulated, progress "
-               f"{r['s_start']:.2f} -> {r['s_end']:.2f} (target {taught['boundaries'][3]:.1f}), timed out "
-               f"{r['timed_out']}, cycles "
-               f"{s2['teach']['cycles']} (turns blend; 0: only nu(x) recorded)")
+               f"{r['s_start']:.2f} -> {r['s_end']:.2f} (target {taught['boundaries'][3] + 0.3:.1f}), timed out "
+               f"{r['timed_out']}, direction changes {s2['teach']['cycles']} (zeta = 0: the path stays), latched "
+               f"{p2['latched']}, seat {p2['seat']['success']}")
     sk_final = json.loads(final.read_text())
     target = out / "refined_skill.json"
     if final != target:
@@ -406,9 +385,8 @@ def main(argv=None) -> int:
     ap.add_argument("--skill", default=str(ROOT / "out" / "skill.json"))
     ap.add_argument("--out", default=str(ROOT / "out"))
     ap.add_argument("--prefix", default=f"pbd/teach-{os.getpid()}")
-    ap.add_argument("--speed-pass", action="store_true",
-                    help="a separate speed sweep after the refinement session (by default the session's forward "
-                         "strokes give nu(x))")
+    ap.add_argument("--no-speed-pass", dest="speed_pass", action="store_false",
+                    help="no speed sweep after the refinement session (its forward strokes give nu(x))")
     a = ap.parse_args(argv)
     binary = str((ROOT / a.binary).resolve()) if not os.path.isabs(a.binary) else a.binary
     try:
