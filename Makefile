@@ -59,6 +59,8 @@ WHEEL_VENV := $(or $(TMPDIR),/tmp)/pbd-wheel-check
 wheel-check: wheel
 	rm -rf $(WHEEL_VENV) && python3 -m venv $(WHEEL_VENV)
 	$(WHEEL_VENV)/bin/python -m pip install --quiet --force-reinstall dist/pbd_bimanual-*.whl
+	# the type stubs and the PEP 561 marker ship in the wheel
+	$(WHEEL_VENV)/bin/python -c "import pathlib, pbd; p = pathlib.Path(pbd.__file__).parent; missing = [f for f in ('py.typed', '_pbd.pyi', 'quat.pyi', 'dmp.pyi', 'dualarm.pyi', 'learn.pyi', 'log.pyi') if not (p / f).is_file()]; assert not missing, missing"
 	cp README.md tests/snippets.py $(WHEEL_VENV)/
 	# the repository (build tree included) is hidden under an empty tmpfs while the snippets run
 	cd $(WHEEL_VENV) && if unshare -m --propagation private true 2>/dev/null; then \
