@@ -66,10 +66,11 @@ def refinement_plan(b) -> dict:
     ], "config": OPERATOR}
 
 
-# the speed pass: the refined path stays as it is (zeta = 0), the robot holds it at the
-# playback's stiffness (per hand 1000 N/m, 60 N m/rad: at the teaching stiffness the pushes
-# along the path twisted the hands 16 deg off at A's mouth and the insertion jammed), and the
-# teacher may ask for up to 3 times the demonstration's speed
+# the speed pass: the refined path stays as it is (zeta = 0), the robot holds it stiffer than
+# while correcting (per hand 1000 N/m, i.e. K_a = 2000 and K_r = 500 N/m, and 60 N m/rad, the
+# playback's rotational stiffness: at the teaching stiffness the pushes along the path twisted
+# the hands 16 deg off at A's mouth and the insertion jammed), and the teacher may ask for up
+# to 3 times the demonstration's speed
 SPEED_TEACH = {"zeta": 0.0, "nu_max": 3.0, "k_pos": 1000.0, "k_rot": 60.0}
 
 
