@@ -1,5 +1,6 @@
 """The notebooks under ``notebooks/`` run top to bottom on the embedded data (nbclient, the
-``python3`` kernel of this environment), draw their figures, and are committed without outputs."""
+``python3`` kernel of this environment) in name order (03 plays the skill 02 taught), draw
+their figures, and are committed without outputs."""
 
 import pathlib
 
@@ -10,7 +11,8 @@ from nbclient import NotebookClient
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 #: figures each notebook must draw (its plots, as PNG outputs)
-MIN_FIGURES = {"01_learning_from_observation.ipynb": 5}
+MIN_FIGURES = {"01_learning_from_observation.ipynb": 5, "02_teach_and_refine.ipynb": 4,
+               "03_autonomous_assembly.ipynb": 2}
 
 
 def test_there_are_notebooks():
@@ -26,8 +28,9 @@ def test_notebook_is_committed_without_outputs(path):
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
-def test_notebook_runs_and_draws_its_figures(path, monkeypatch):
+def test_notebook_runs_and_draws_its_figures(path, pbd_ctrl, monkeypatch):
     monkeypatch.delenv("MPLBACKEND", raising=False)  # the kernel's inline backend draws PNGs
+    monkeypatch.setenv("PBD_CTRL", pbd_ctrl)
     nb = nbformat.read(path, as_version=4)
     NotebookClient(nb, timeout=600, kernel_name="python3",
                    resources={"metadata": {"path": str(path.parent)}}).execute()
