@@ -132,8 +132,11 @@ fn moves_to_the_start_then_plays_with_learned_speed_stiffness_and_w_a() {
         Some(PhaseSignal::constant(&settings, &[0.0, 2000.0, 0.0, 900.0, 0.0, 300.0]).unwrap());
     skill.refinement.w_a = Some(PhaseSignal::constant(&settings, &[0.5; 6]).unwrap());
     let path = write(&skill, "refined.json");
+    // velocity_fraction 0.8: this test's skill stays below the velocity limit there (the
+    // default 0.6 caps it; `the_played_speed_keeps_the_posture_path_within_the_velocity_limits`
+    // tests the limit)
     let text = format!(
-        "mode = \"play\"\n[play]\nskill = {path:?}\nmove_speed = 0.5\nmove_min_s = 0.2\nsettle_s = 0.1\nnu_scale = 0.75\n"
+        "mode = \"play\"\n[play]\nskill = {path:?}\nmove_speed = 0.5\nmove_min_s = 0.2\nsettle_s = 0.1\nnu_scale = 0.75\nvelocity_fraction = 0.8\n"
     );
     let cfg = Config::from_toml(&text, "test").unwrap();
     let mut ctrl = Controller::new(&cfg).unwrap();
@@ -216,8 +219,9 @@ fn unrefined_skill_plays_plainly_with_a_warning_and_foreign_skill_is_refused() {
     let model = model();
     let mut skill = lfo_skill(&model);
     let path = write(&skill, "lfo.json");
+    // velocity_fraction 0.8: nu = 1 exactly needs the posture path below the velocity limit
     let text = format!(
-        "mode = \"play\"\n[play]\nskill = {path:?}\nmove_min_s = 0.2\nsettle_s = 0.0\n[gains]\nk_posture = 6.0\n"
+        "mode = \"play\"\n[play]\nskill = {path:?}\nmove_min_s = 0.2\nsettle_s = 0.0\nvelocity_fraction = 0.8\n[gains]\nk_posture = 6.0\n"
     );
     let cfg = Config::from_toml(&text, "test").unwrap();
     let mut ctrl = Controller::new(&cfg).unwrap();
