@@ -72,6 +72,8 @@ def refinement_plan(b) -> dict:
 # the hands 16 deg off at A's mouth and the insertion jammed), and the teacher may ask for up
 # to 3 times the demonstration's speed
 SPEED_TEACH = {"zeta": 0.0, "nu_max": 3.0, "k_pos": 1000.0, "k_rot": 60.0}
+#: how far past the end of the absolute insertion the speed pass goes [s of the path]
+SPEED_PAST_END = 0.3
 
 
 def speed_plan(b) -> dict:
@@ -83,10 +85,10 @@ def speed_plan(b) -> dict:
     (the phase then stalls at the latch). ``b``: the ends of the refined skill's segments (its
     nominal time, see ``skill_path``)."""
     profile = [[0.0, 3.0], [b[0] - 0.5, 3.0], [b[0] - 0.1, 1.5], [b[1], 1.5], [b[1] + 0.3, 3.0],
-               [b[2] - 0.4, 3.0], [b[2], 1.5], [b[3] + 0.3, 1.5]]
+               [b[2] - 0.4, 3.0], [b[2], 1.5], [b[3] + SPEED_PAST_END, 1.5]]
     return {"steps": [
         {"action": "pause", "duration": 3.7},
-        {"action": "advance", "to": b[3] + 0.3, "correct": False, "timeout": 25.0, "speed_profile": profile},
+        {"action": "advance", "to": b[3] + SPEED_PAST_END, "correct": False, "timeout": 25.0, "speed_profile": profile},
         {"action": "pause", "duration": 0.3},
     ], "config": OPERATOR}
 
@@ -338,7 +340,7 @@ def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: st
         res["teach_time_s"] += p2["sim_time"]
         res["reencode_ms"] += reencode_ms(speed_mcap)
         report(f"teach: speed pass on the refined skill: {p2['sim_time']:.1f} s simulated, progress "
-               f"{r['s_start']:.2f} -> {r['s_end']:.2f} (target {taught['boundaries'][3] + 0.3:.1f}), timed out "
+               f"{r['s_start']:.2f} -> {r['s_end']:.2f} (target {taught['boundaries'][3] + SPEED_PAST_END:.1f}), timed out "
                f"{r['timed_out']}, direction changes {s2['teach']['cycles']} (zeta = 0: the path stays), latched "
                f"{p2['latched']}, seat {p2['seat']['success']}")
     sk_final = json.loads(final.read_text())
