@@ -344,6 +344,10 @@ pub struct GainsConfig {
     pub k_limit: f64,
     /// Width of that band [rad or m], 0..=1.
     pub limit_margin: f64,
+    /// The velocity brake also caps a joint's speed towards a URDF limit at its distance to
+    /// that limit over this time [s] (the joint approaches the limit no faster than an
+    /// exponential of this time constant, whatever the task asks), 0..=1 (0: off).
+    pub limit_brake_s: f64,
 }
 
 impl Default for GainsConfig {
@@ -364,6 +368,7 @@ impl Default for GainsConfig {
             velocity_guard: 0.85,
             k_limit: 5.0,
             limit_margin: 0.15,
+            limit_brake_s: 0.1,
         }
     }
 }
@@ -896,6 +901,7 @@ impl Config {
                 ("velocity_guard", g.velocity_guard, 0.1, 1.0),
                 ("k_limit", g.k_limit, 0.0, 50.0),
                 ("limit_margin", g.limit_margin, 0.0, 1.0),
+                ("limit_brake_s", g.limit_brake_s, 0.0, 1.0),
             ],
         )?;
         if !(LOG_CAPACITY_MIN..=LOG_CAPACITY_MAX).contains(&self.log.capacity) {

@@ -402,6 +402,7 @@ impl Controller {
             sensors,
             cfg.gains.velocity_guard,
             (cfg.gains.k_limit, cfg.gains.limit_margin),
+            cfg.gains.limit_brake_s,
         );
         Ok(Controller {
             robot,

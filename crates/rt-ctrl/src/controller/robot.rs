@@ -94,6 +94,12 @@ pub struct Robot {
     /// Joint speeds above which the velocity brake of the Cartesian law acts (wire order,
     /// `gains.velocity_guard` times the URDF velocity limits) [rad/s].
     pub velocity_guard: [f64; N_JOINTS],
+    /// The brake also caps the speed towards a URDF limit at the distance to it over this
+    /// time [s] (0: off; `gains.limit_brake_s`).
+    pub limit_brake_s: f64,
+    /// URDF position limits (wire order; infinite for an unlimited joint) [rad or m].
+    pub lower: [f64; N_JOINTS],
+    pub upper: [f64; N_JOINTS],
     /// Ticks on which the brake acted on some joint (the run summary's `velocity_braked`).
     pub velocity_braked: u64,
     // state and scratch in model order
@@ -120,9 +126,27 @@ impl Robot {
         sensors: [usize; 2],
         velocity_guard: f64,
         (k_limit, limit_margin): (f64, f64),
+        limit_brake_s: f64,
     ) -> Self {
         let n = model.nv();
         let guard = std::array::from_fn(|i| velocity_guard * model.joints[perm[i]].velocity);
+        let joint = |i: usize| &model.joints[perm[i]];
+        let lower = std::array::from_fn(|i| {
+            let j = joint(i);
+            if j.limited {
+                j.lower
+            } else {
+                f64::NEG_INFINITY
+            }
+        });
+        let upper = std::array::from_fn(|i| {
+            let j = joint(i);
+            if j.limited {
+                j.upper
+            } else {
+                f64::INFINITY
+            }
+        });
         Robot {
             data: Data::new(&model),
             model,
@@ -142,6 +166,9 @@ impl Robot {
             sensors,
             tau: [0.0; N_JOINTS],
             velocity_guard: guard,
+            limit_brake_s,
+            lower,
+            upper,
             velocity_braked: 0,
             q: vec![0.0; n],
             qd: vec![0.0; n],
@@ -233,10 +260,22 @@ impl Robot {
     /// `-VELOCITY_BRAKE H_ii / dt (|qdot| - guard) sign(qdot)`, which takes that share of the
     /// excess out per tick (a task the arm can only follow by outrunning a joint's limit, such
     /// as a wrist turning through its alignment, then lags instead; see docs/playback.md).
+    /// Moving towards a position limit, the guard is at most the distance to that limit over
+    /// `limit_brake_s`: the joint slows down as it nears the limit and stops at it, whatever
+    /// the task asks (the task lags instead).
     fn brake_velocity(&mut self, st: &PlantState) {
         let mut braked = false;
         for i in 0..N_JOINTS {
-            let excess = st.qdot[i].abs() - self.velocity_guard[i];
+            let mut guard = self.velocity_guard[i];
+            if self.limit_brake_s > 0.0 {
+                let room = if st.qdot[i] > 0.0 {
+                    self.upper[i] - st.q[i]
+                } else {
+                    st.q[i] - self.lower[i]
+                };
+                guard = guard.min(room.max(0.0) / self.limit_brake_s);
+            }
+            let excess = st.qdot[i].abs() - guard;
             if excess > 0.0 {
                 let c = self.perm[i];
                 let gain = VELOCITY_BRAKE * self.data.mass_matrix[(c, c)] / self.dt;
@@ -357,6 +396,7 @@ mod tests {
             [0, 0],
             0.85,
             (0.0, 0.15),
+            0.1,
         );
         let q = [0.3; N_JOINTS];
         let mut model_q = vec![0.0; robot.model.nv()];
@@ -397,5 +437,35 @@ mod tests {
         robot.brake_velocity(&st);
         assert_eq!(robot.tau, [0.0; N_JOINTS]);
         assert_eq!(robot.velocity_braked, 1);
+
+        // 0.05 rad above the lower limit of joint 2 and moving down at 1 rad/s: the guard is
+        // 0.05 / limit_brake_s = 0.5 rad/s; moving up (away) it is the plain guard
+        let (lower, h2) = (robot.lower[2], robot.data.mass_matrix[(perm[2], perm[2])]);
+        assert!(lower.is_finite() && robot.lower[2] < robot.upper[2]);
+        st.qdot = [0.0; N_JOINTS];
+        st.q[2] = lower + 0.05;
+        st.qdot[2] = -1.0;
+        robot.tau = [0.0; N_JOINTS];
+        robot.brake_velocity(&st);
+        let want = 0.3 * h2 / dt * (1.0 - 0.05 / 0.1);
+        assert!(
+            (robot.tau[2] - want).abs() < 1e-6 * want,
+            "{} vs {want}",
+            robot.tau[2]
+        );
+        assert_eq!(robot.velocity_braked, 2);
+        st.qdot[2] = 1.0;
+        robot.tau = [0.0; N_JOINTS];
+        robot.brake_velocity(&st);
+        assert_eq!(robot.tau, [0.0; N_JOINTS]);
+        // past the limit, towards it: stopped (guard 0); off with limit_brake_s = 0
+        st.q[2] = lower - 0.01;
+        st.qdot[2] = -0.1;
+        robot.brake_velocity(&st);
+        assert!((robot.tau[2] - 0.3 * h2 / dt * 0.1).abs() < 1e-6 * h2 / dt);
+        robot.limit_brake_s = 0.0;
+        robot.tau = [0.0; N_JOINTS];
+        robot.brake_velocity(&st);
+        assert_eq!(robot.tau, [0.0; N_JOINTS]);
     }
 }
