@@ -1,5 +1,8 @@
 """pbd.dmp from Python: fit from numpy arrays, step, reverse, speed profiles, save/load."""
 
+import copy
+import pickle
+
 import numpy as np
 import pytest
 
@@ -81,6 +84,34 @@ def test_save_and_load(tmp_path):
         dmp.CartesianDmp.from_json(d.to_json().replace('"format_version": 1', '"format_version": 7'))
     with pytest.raises(ValueError, match="No such file"):
         dmp.CartesianDmp.load(str(tmp_path / "missing.json"))
+
+
+def test_pickle_copy_and_repr():
+    t, p, q = demo(rate=200.0)
+    for d in (dmp.CartesianDmp.fit(t, p, q, n_basis=20), dmp.BimanualDmp.fit(t, p, q, p - p[0], q, n_basis=20),
+              dmp.VectorDmp.fit(t, p, n_basis=20)):
+        name = type(d).__name__
+        assert repr(d) == f"{name}(tau={d.tau:.3f} s, n_basis=20, phase=1.0000, direction='forward')"
+        for _ in range(50):
+            d.step(0.005, 1.0)
+        d.step(0.005, -1.0)
+        # a copy keeps the state, and stepping it leaves the original alone
+        where = {"CartesianDmp": lambda x: x.position, "BimanualDmp": lambda x: x.pose()[0],
+                 "VectorDmp": lambda x: x.values}[name]
+        for c in (copy.copy(d), copy.deepcopy(d)):
+            assert (c.phase, c.direction) == (d.phase, "reverse") and c.phase < 1.0
+            np.testing.assert_array_equal(where(c), where(d))
+            c.step(0.005, 1.0)
+            assert c.phase < d.phase
+        # pickling keeps the model (its file format); the copy starts at phase 1
+        u = pickle.loads(pickle.dumps(d))
+        assert type(u) is type(d) and u.to_json() == d.to_json() and u.phase == 1.0
+        np.testing.assert_array_equal(u.rollout(0.005, np.ones(40))[1], d.rollout(0.005, np.ones(40))[1])
+    s = dmp.PhaseSignal.fit(np.linspace(1.0, 0.1, 50), np.c_[np.linspace(0, 1, 50), np.ones(50)], n_basis=12)
+    assert repr(s) == "PhaseSignal(dim=2, n_basis=12)"
+    for c in (copy.copy(s), copy.deepcopy(s), pickle.loads(pickle.dumps(s))):
+        assert c.to_json() == s.to_json()
+        np.testing.assert_array_equal(c.eval(0.3), s.eval(0.3))
 
 
 @pytest.mark.parametrize(

@@ -232,3 +232,17 @@ def test_public_descriptions_load_with_their_warnings_and_strict_refuses():
     assert len(m.warnings) == 1 and "a_link5" in m.warnings[0] and "triangle" in m.warnings[0]
     with pytest.raises(ValueError, match="a_link5.*triangle"):
         dualarm.Model.from_urdf_str(bad, "arm_a_tcp", "arm_b_tcp", strict=True)
+
+
+def test_model_pickle_copy_and_repr(model):
+    import copy
+    import pickle
+
+    assert repr(model) == "Model('bimanual_lwr4', nv=15, tcp1='left_tcp', tcp2='right_tcp')"
+    q = home(model)
+    for c in (copy.copy(model), copy.deepcopy(model), pickle.loads(pickle.dumps(model))):
+        assert c is not model and c.joint_names == model.joint_names and repr(c) == repr(model)
+        np.testing.assert_array_equal(c.crba(q), model.crba(q))
+    # the load options travel with it
+    heavy = pickle.loads(pickle.dumps(dualarm.Model.from_urdf_file(LWR, armature=0.05)))
+    np.testing.assert_allclose(np.diag(heavy.crba(q)) - np.diag(model.crba(q)), 0.05, atol=1e-12)

@@ -21,6 +21,7 @@ fn settings(n_basis: usize, alpha_z: f64, alpha_x: f64, regularization: f64) -> 
 }
 
 /// A model and its state, the common part of every Python DMP class.
+#[derive(Clone)]
 struct Player<S: TransformationSystem> {
     model: Dmp<S>,
     state: DmpState<S>,
@@ -290,9 +291,19 @@ impl PyVectorDmp {
 
 /// The methods every DMP class shares (a second `#[pymethods]` block per class).
 macro_rules! player_methods {
-    ($class:ty) => {
+    ($class:ty, $name:literal) => {
         #[pymethods]
         impl $class {
+            fn __repr__(&self) -> String {
+                format!(
+                    "{}(tau={:.3} s, n_basis={}, phase={:.4}, direction='{}')",
+                    $name,
+                    self.0.model.tau(),
+                    self.0.model.settings().n_basis,
+                    self.0.state.phase(),
+                    self.0.direction()
+                )
+            }
             /// Advances by `dt` at speed scale `nu` (`nu < 0`: backwards along the path) and
             /// returns the new phase; read the pose from the class's pose accessors.
             fn step(&mut self, dt: f64, nu: f64) -> PyResult<f64> {
@@ -344,9 +355,9 @@ macro_rules! player_methods {
     };
 }
 
-player_methods!(PyCartesianDmp);
-player_methods!(PyBimanualDmp);
-player_methods!(PyVectorDmp);
+player_methods!(PyCartesianDmp, "CartesianDmp");
+player_methods!(PyBimanualDmp, "BimanualDmp");
+player_methods!(PyVectorDmp, "VectorDmp");
 
 /// A phase-indexed RBF signal: the speed profile `nu(x)` (eq. 16), force or stiffness
 /// profiles. `values` are `(K,)` or `(K, D)`.
@@ -422,7 +433,40 @@ impl PyPhaseSignal {
     fn from_json(text: &str) -> PyResult<Self> {
         Ok(Self(PhaseSignal::from_json(text).map_err(value_error)?))
     }
+    fn __repr__(&self) -> String {
+        format!(
+            "PhaseSignal(dim={}, n_basis={})",
+            self.0.dim(),
+            self.0.n_basis()
+        )
+    }
 }
+
+/// `copy.copy` / `copy.deepcopy` (a clone of the wrapped value: a DMP keeps its integration
+/// state) and pickling as the class's JSON form (`from_json(to_json())`: a DMP starts again at
+/// phase 1), for a class with `to_json` and a static `from_json`.
+macro_rules! copy_and_pickle {
+    ($class:ty) => {
+        #[pymethods]
+        impl $class {
+            fn __copy__(&self) -> Self {
+                Self(self.0.clone())
+            }
+            fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+                Self(self.0.clone())
+            }
+            fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+                let from_json = slf.get_type().getattr("from_json")?;
+                Ok((from_json, (slf.borrow().to_json(),)))
+            }
+        }
+    };
+}
+
+copy_and_pickle!(PyCartesianDmp);
+copy_and_pickle!(PyBimanualDmp);
+copy_and_pickle!(PyVectorDmp);
+copy_and_pickle!(PyPhaseSignal);
 
 pub fn register(parent: &Bound<'_, PyModule>) -> PyResult<()> {
     let m = PyModule::new(parent.py(), "dmp")?;

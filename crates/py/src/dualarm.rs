@@ -121,17 +121,43 @@ fn dmat_out<'py>(
     a
 }
 
+/// What a model was loaded from (`Model.from_urdf_str`'s arguments): how it is pickled.
+#[derive(Clone)]
+struct UrdfSource {
+    text: String,
+    tcp1: String,
+    tcp2: String,
+    armature: f64,
+    strict: bool,
+}
+
 /// The robot model and its workspace.
 #[pyclass(module = "pbd.dualarm", name = "Model")]
 pub struct PyModel {
     model: da::Model,
     data: da::Data,
+    source: UrdfSource,
 }
 
 impl PyModel {
-    fn wrap(model: da::Model) -> Self {
+    fn load(source: UrdfSource) -> PyResult<Self> {
+        let model = da::Model::from_urdf_str_with(
+            &source.text,
+            &source.tcp1,
+            &source.tcp2,
+            da::LoadOptions {
+                strict: source.strict,
+            },
+        )
+        .map_err(value_error)?
+        .with_armature(source.armature)
+        .map_err(value_error)?;
         let data = da::Data::new(&model);
-        PyModel { model, data }
+        Ok(PyModel {
+            model,
+            data,
+            source,
+        })
     }
     fn frame(&self, frame: usize) -> PyResult<usize> {
         if frame >= self.model.links.len() {
@@ -156,11 +182,9 @@ impl PyModel {
         armature: f64,
         strict: bool,
     ) -> PyResult<Self> {
-        let model = da::Model::from_urdf_file_with(path, tcp1, tcp2, da::LoadOptions { strict })
-            .map_err(value_error)?;
-        Ok(Self::wrap(
-            model.with_armature(armature).map_err(value_error)?,
-        ))
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| value_error(format!("cannot read {path}: {e}")))?;
+        Self::from_urdf_str(&text, tcp1, tcp2, armature, strict)
     }
 
     /// Loads a URDF from text.
@@ -173,10 +197,41 @@ impl PyModel {
         armature: f64,
         strict: bool,
     ) -> PyResult<Self> {
-        let model = da::Model::from_urdf_str_with(text, tcp1, tcp2, da::LoadOptions { strict })
-            .map_err(value_error)?;
-        Ok(Self::wrap(
-            model.with_armature(armature).map_err(value_error)?,
+        Self::load(UrdfSource {
+            text: text.to_owned(),
+            tcp1: tcp1.to_owned(),
+            tcp2: tcp2.to_owned(),
+            armature,
+            strict,
+        })
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Model('{}', nv={}, tcp1='{}', tcp2='{}')",
+            self.model.name,
+            self.model.nv(),
+            self.source.tcp1,
+            self.source.tcp2
+        )
+    }
+    /// A copy of the model with a fresh workspace.
+    fn __copy__(&self) -> PyResult<Self> {
+        Self::load(self.source.clone())
+    }
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Self::load(self.source.clone())
+    }
+    /// Pickles the model as the URDF text and load options it was made from.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (String, String, String, f64, bool))> {
+        let from_urdf_str = slf.get_type().getattr("from_urdf_str")?;
+        let s = slf.borrow().source.clone();
+        Ok((
+            from_urdf_str,
+            (s.text, s.tcp1, s.tcp2, s.armature, s.strict),
         ))
     }
 

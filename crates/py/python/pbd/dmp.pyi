@@ -1,7 +1,7 @@
 """Speed-scaled DMPs (pbd-dmp, eq. 6-16): each class holds a forward DMP and its time-reversed
 twin (footnote 2), played one step at a time with a speed scale `nu` (negative: backwards)."""
 
-from typing import Literal, final
+from typing import Any, Literal, final
 
 
 import numpy as np
@@ -24,6 +24,11 @@ class VectorDmp:
         """Fits forward and reverse DMPs to `times (K,)` [s] and `values (K, D)`."""
     @staticmethod
     def from_json(text: str) -> VectorDmp: ...
+    def __copy__(self) -> VectorDmp:
+        """A copy of the model and its integration state."""
+    def __deepcopy__(self, memo: dict[int, Any], /) -> VectorDmp: ...
+    def __reduce__(self) -> tuple[Any, tuple[str]]:
+        """Pickled as the JSON file format: the unpickled DMP starts at phase 1."""
     @staticmethod
     def load(path: str) -> VectorDmp: ...
     def save(self, path: str) -> None: ...
@@ -60,6 +65,11 @@ class CartesianDmp:
         `orientations (K, 4)` (w, x, y, z; unit within 1e-6)."""
     @staticmethod
     def from_json(text: str) -> CartesianDmp: ...
+    def __copy__(self) -> CartesianDmp:
+        """A copy of the model and its integration state."""
+    def __deepcopy__(self, memo: dict[int, Any], /) -> CartesianDmp: ...
+    def __reduce__(self) -> tuple[Any, tuple[str]]:
+        """Pickled as the JSON file format: the unpickled DMP starts at phase 1."""
     @staticmethod
     def load(path: str) -> CartesianDmp: ...
     def save(self, path: str) -> None: ...
@@ -106,6 +116,11 @@ class BimanualDmp:
         (positions (K, 3) [m], orientations (K, 4))."""
     @staticmethod
     def from_json(text: str) -> BimanualDmp: ...
+    def __copy__(self) -> BimanualDmp:
+        """A copy of the model and its integration state."""
+    def __deepcopy__(self, memo: dict[int, Any], /) -> BimanualDmp: ...
+    def __reduce__(self) -> tuple[Any, tuple[str]]:
+        """Pickled as the JSON file format: the unpickled DMP starts at phase 1."""
     @staticmethod
     def load(path: str) -> BimanualDmp: ...
     def save(self, path: str) -> None: ...
@@ -146,6 +161,10 @@ class PhaseSignal:
         """A signal equal to `value` (1-D) at every phase."""
     @staticmethod
     def from_json(text: str) -> PhaseSignal: ...
+    def __copy__(self) -> PhaseSignal: ...
+    def __deepcopy__(self, memo: dict[int, Any], /) -> PhaseSignal: ...
+    def __reduce__(self) -> tuple[Any, tuple[str]]:
+        """Pickled as its JSON form."""
     def to_json(self) -> str: ...
     def eval(self, x: float) -> _Array:
         """The signal at phase `x`, shape `(D,)`."""

@@ -32,6 +32,11 @@ class Model:
     def from_urdf_str(text: str, tcp1: str = "left_tcp", tcp2: str = "right_tcp", armature: float = 0.0,
                       strict: bool = False) -> Model:
         """Loads a URDF from text (as `from_urdf_file`)."""
+    def __copy__(self) -> Model:
+        """A copy of the model with a fresh workspace."""
+    def __deepcopy__(self, memo: dict[int, Any], /) -> Model: ...
+    def __reduce__(self) -> tuple[Any, tuple[str, str, str, float, bool]]:
+        """Pickled as the URDF text and load options it was made from."""
     @property
     def name(self) -> str: ...
     @property
