@@ -35,7 +35,8 @@ Prints one JSON line: lockstep statistics (ticks/s, round-trip p50/p99) and the 
 seed and the drawn values, ``null`` without ``--randomise``) and ``peak_force``: the peak contact
 force between tube A and tube B until the latch snaps (``relative_insertion``; with the snap and
 after it: ``relative_with_latch``) and between the joined tube (A or B) and the pedestal with its
-peg (``absolute_insertion``), in N.
+peg (``absolute_insertion``), in N; ``peak_force_time`` when each peak happened and
+``latched_at`` when the latch snapped (simulation time, s; ``null``: never).
 """
 
 from __future__ import annotations
@@ -147,6 +148,16 @@ def peak_forces(contacts: ContactMonitor, at_latch: dict | None = None) -> dict[
     before = at_latch.get(tuple(sorted((TUBE_A, TUBE_B))), 0.0) if at_latch is not None else peak(TUBE_A, TUBE_B)
     return {"relative_insertion": round(before, 2), "relative_with_latch": round(peak(TUBE_A, TUBE_B), 2),
             "absolute_insertion": round(max(peak(PEDESTAL, TUBE_A), peak(PEDESTAL, TUBE_B)), 2)}
+
+
+def peak_force_times(contacts: ContactMonitor, at_latch: dict | None = None) -> dict[str, float | None]:
+    """The simulation time [s] of each of :func:`peak_forces`' peaks (``at_latch``: the monitor's
+    peak times when the latch snapped; ``None``: no such contact)."""
+    rel = tuple(sorted((TUBE_A, TUBE_B)))
+    on_pedestal = max((tuple(sorted((PEDESTAL, t))) for t in (TUBE_A, TUBE_B)), key=lambda k: contacts.peak.get(k, 0.0))
+    times = contacts.peak_time
+    return {"relative_insertion": (at_latch if at_latch is not None else times).get(rel),
+            "relative_with_latch": times.get(rel), "absolute_insertion": times.get(on_pedestal)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -292,6 +303,8 @@ def main(argv: list[str] | None = None) -> int:
         "final_q": np.round(plant.q(), 5).tolist(),
         "scene": None if draw is None else draw.as_dict(),
         "peak_force": peak_forces(plant.contacts, plant.peak_at_latch),
+        "peak_force_time": peak_force_times(plant.contacts, plant.peak_time_at_latch),
+        "latched_at": plant.latched_at,
     }
     fx = plant.fixture()
     summary["fixture"] = None if fx is None else fx.as_dict()

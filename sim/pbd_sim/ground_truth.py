@@ -115,6 +115,8 @@ class ContactMonitor:
     def __init__(self, model: mujoco.MjModel):
         self.model = model
         self.peak: dict[tuple[str, str], float] = {}
+        #: simulation time [s] of each pair's peak
+        self.peak_time: dict[tuple[str, str], float] = {}
         self.max_penetration = 0.0
         self._geom_body = np.asarray(model.geom_bodyid).copy()
         self._body_names = [model.body(i).name for i in range(model.nbody)]
@@ -163,6 +165,7 @@ class ContactMonitor:
             key = self._key(i1, i2)
             if fm > peak.get(key, 0.0):
                 peak[key] = fm
+                self.peak_time[key] = data.time
         pen = -float(con.dist[sel].min())
         if pen > self.max_penetration:
             self.max_penetration = pen

@@ -360,8 +360,10 @@ class Plant:
         self.holds = {a: self.cfg.hold(a) for a in ARMS}
         self.qdot_limit = urdf_velocity_limits(self.cfg.urdf)
         self.contacts = gt.ContactMonitor(m)
-        #: the contact monitor's peaks when the latch snapped (``None``: not latched)
+        #: the contact monitor's peaks (and their times) when the latch snapped (``None``: not latched)
         self.peak_at_latch: dict | None = None
+        self.peak_time_at_latch: dict | None = None
+        self.latched_at: float | None = None
         self.limits = self._new_limit_monitor()
         self.extra_wrench: dict[str, np.ndarray] = {a: np.zeros(6) for a in ARMS}
         #: external wrenches (nbody x 6) under the operator's, e.g. the viewer's mouse perturbation
@@ -419,8 +421,10 @@ class Plant:
                 self._close(a)
         mujoco.mj_forward(m, d)
         self.contacts = gt.ContactMonitor(m)
-        #: the contact monitor's peaks when the latch snapped (``None``: not latched)
+        #: the contact monitor's peaks (and their times) when the latch snapped (``None``: not latched)
         self.peak_at_latch: dict | None = None
+        self.peak_time_at_latch: dict | None = None
+        self.latched_at: float | None = None
         self.limits = self._new_limit_monitor()
         self.seq = 0
         self._stepped1 = False
@@ -513,7 +517,9 @@ class Plant:
             m.eq_data[e, 10] = 1.0
             d.eq_active[e] = 1
             self.latched = True
+            self.latched_at = float(d.time)
             self.peak_at_latch = dict(self.contacts.peak)
+            self.peak_time_at_latch = dict(self.contacts.peak_time)
 
     # ----------------------------------------------------------- measurements
     @property

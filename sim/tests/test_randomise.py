@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from pbd_sim.__main__ import main, peak_forces
+from pbd_sim.__main__ import main, peak_force_times, peak_forces
 from pbd_sim.ground_truth import ContactMonitor
 from pbd_sim.plant import ARMS, Plant, PlantConfig, _pose_inv_mul, default_hold
 from pbd_sim.randomise import CLEARANCE_MAX, FRICTION_MAX, Ranges, sample
@@ -232,6 +232,14 @@ def test_peak_forces_of_the_two_insertions():
     contacts.peak = {(PEDESTAL, TUBE_A): 3.0}
     assert peak_forces(contacts) == {"relative_insertion": 0.0, "relative_with_latch": 0.0,
                                      "absolute_insertion": 3.0}
+    # and when each peak happened (the larger pedestal pair's; None: no such contact)
+    contacts.peak = {(TUBE_A, TUBE_B): 12.345, (PEDESTAL, TUBE_A): 3.0, (PEDESTAL, TUBE_B): 7.5}
+    contacts.peak_time = {(TUBE_A, TUBE_B): 4.2, (PEDESTAL, TUBE_A): 6.0, (PEDESTAL, TUBE_B): 6.5}
+    assert peak_force_times(contacts, {(TUBE_A, TUBE_B): 3.9}) == {
+        "relative_insertion": 3.9, "relative_with_latch": 4.2, "absolute_insertion": 6.5}
+    contacts.peak, contacts.peak_time = {}, {}
+    assert peak_force_times(contacts) == {"relative_insertion": None, "relative_with_latch": None,
+                                          "absolute_insertion": None}
 
 
 def run_cli(prefix, *args):
@@ -249,6 +257,8 @@ def test_cli_summary_reports_the_scene_and_the_peak_forces(prefix, tmp_path):
     draw = sample(5, WIDE)
     assert s["scene"] == json.loads(json.dumps(draw.as_dict()))
     assert s["peak_force"] == {"relative_insertion": 0.0, "relative_with_latch": 0.0, "absolute_insertion": 0.0}
+    assert s["peak_force_time"] == {"relative_insertion": None, "relative_with_latch": None,
+                                    "absolute_insertion": None} and s["latched_at"] is None
     assert {"insertion", "seat", "peak_contact_force", "limits", "final_q", "fixture"} <= set(s)
     nominal = run_cli(prefix + "-n")
     assert nominal["scene"] is None
