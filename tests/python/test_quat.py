@@ -61,9 +61,42 @@ def test_bad_quaternions_raise_value_error_with_the_reason():
         quat.log(np.array([2.0, 0, 0, 0]))
     with pytest.raises(ValueError, match="zero norm"):
         quat.normalize(np.zeros(4))
-    with pytest.raises(ValueError, match="length 4"):
+    with pytest.raises(ValueError, match=r"shape \(4,\) or \(N, 4\), got \[3\]"):
         quat.conj(np.zeros(3))
     with pytest.raises(ValueError, match="non-finite"):
         quat.conj(np.array([np.nan, 0, 0, 1.0]))
     assert quat.NORM_TOLERANCE == 1e-6
     np.testing.assert_allclose(quat.normalize(np.array([2.0, 0, 0, 0])), [1, 0, 0, 0])
+
+
+def test_batches_match_the_single_calls():
+    a, b = random_quats(7, 8), random_quats(7, 9)
+    v = np.random.default_rng(10).normal(size=(7, 3))
+    one = lambda f, *args: np.array([f(*row) for row in zip(*args)])  # noqa: E731
+    for f, args in [(quat.mul, (a, b)), (quat.rotation_error, (a, b)), (quat.rotate, (a, v)),
+                    (lambda x, y: quat.slerp(x, y, 0.3), (a, b)), (lambda x, y: quat.angular_velocity(x, y, 0.1), (a, b)),
+                    (quat.conj, (a,)), (quat.log, (a,)), (quat.exp, (v,)), (lambda x: quat.powf(x, 0.4), (a,)),
+                    (quat.normalize, (3.0 * a,)), (quat.to_rotation_matrix, (a,)),
+                    (lambda x: quat.from_axis_angle(x, 0.7), (v,))]:
+        batch = f(*args)
+        assert batch.shape[0] == 7
+        np.testing.assert_array_equal(batch, one(f, *args))
+    # one value goes with every row (broadcasting), the other way round too
+    np.testing.assert_array_equal(quat.mul(a[2], b), one(quat.mul, [a[2]] * 7, b))
+    np.testing.assert_array_equal(quat.rotate(a, v[0]), one(quat.rotate, a, [v[0]] * 7))
+    m = quat.to_rotation_matrix(a)
+    assert m.shape == (7, 3, 3)
+    back = quat.from_rotation_matrix(m)
+    np.testing.assert_allclose(np.abs(np.sum(back * a, axis=1)), 1.0, atol=1e-12)
+    # lists and float32 as everywhere; an empty batch is an empty result
+    np.testing.assert_allclose(quat.conj(a.astype(np.float32).tolist()), quat.conj(a.astype(np.float32)))
+    assert quat.conj(np.zeros((0, 4))).shape == (0, 4)
+    # errors name the row
+    bad = a.copy()
+    bad[4] *= 2.0
+    with pytest.raises(ValueError, match=r"a\[4\]: .*not unit"):
+        quat.mul(bad, b)
+    with pytest.raises(ValueError, match="same length"):
+        quat.mul(a, b[:5])
+    with pytest.raises(ValueError, match=r"shape \(3, 3\) or \(N, 3, 3\)"):
+        quat.from_rotation_matrix(np.eye(4))

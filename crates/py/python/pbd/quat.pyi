@@ -1,4 +1,9 @@
-"""Unit quaternions ``(w, x, y, z)`` (pbd-quat): one quaternion per call, ``(4,)`` arrays."""
+"""Unit quaternions ``(w, x, y, z)`` (pbd-quat) as ``(4,)`` arrays, or batches of them.
+
+Every function but `to_axis_angle` and `make_continuous` also takes batches: a quaternion is
+``(4,)`` or ``(N, 4)``, a vector ``(3,)`` or ``(N, 3)``, a rotation matrix ``(3, 3)`` or
+``(N, 3, 3)``; a single value goes with every row of a batch, two batches must have the same
+``N``, and the result has the batch's leading ``N`` (shapes below are those of one value)."""
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
