@@ -122,3 +122,45 @@ def test_run_embedded_demo(tmp_path):
     assert os.path.exists(out)
     assert r["labels_match"] and r["limit_margin_deg"] >= 5.0
     assert 0.0 < r["absolute_insertion"]["absolute_position_m"] < 0.05
+
+
+def test_skill_typed_access_edit_save_and_load(learned, tmp_path):
+    import copy
+    import pickle
+
+    skill = learned.skill
+    raw = json.loads(learned.skill_json())
+    assert [s.label for s in skill.segments] == [s["label"] for s in raw["segments"]]
+    assert skill.segment("release").t_start == raw["segments"][-1]["t_start"]
+    with pytest.raises(KeyError, match="approach"):
+        skill.segment("no such segment")
+    assert [(g.arm, g.action, g.x) for g in skill.gripper] == [
+        (g["arm"], g["action"], g["x"]) for g in raw["gripper"]]
+    ic = skill.initial_configuration
+    np.testing.assert_array_equal(ic.q, raw["initial_configuration"]["q"])
+    assert list(ic.by_name()) == raw["initial_configuration"]["joint_names"]
+    assert ic.posture.shape == (len(ic.posture_phases), 15)
+    assert skill.spread["p_a"].shape == (len(raw["spread"]["phase"]), 3)
+    assert skill.provenance["robot"] == raw["provenance"]["robot"]
+    assert skill.tau == pytest.approx(skill.dmp.tau) and not skill.is_refined
+
+    # an edit that keeps the file valid is stored, saved and read back
+    r = skill.refinement
+    r.nu, r.cycles = dmp.PhaseSignal.constant(1.5), 4
+    skill.refinement = r
+    assert skill.is_refined and "cycles=4" in repr(skill)
+    path = tmp_path / "refined.json"
+    skill.save(path)
+    back = learn.load_skill(path)
+    assert back.refinement.cycles == 4
+    np.testing.assert_allclose(back.refinement.nu.eval(0.4), [1.5], atol=1e-9)
+    assert json.loads(path.read_text())["refinement"]["cycles"] == 4
+    # one that would not is refused, naming the field, and changes nothing
+    r.force = dmp.PhaseSignal.constant(1.0)
+    with pytest.raises(ValueError, match="refinement.force: 1 dimensions, expected 12"):
+        skill.refinement = r
+    assert skill.refinement.force is None
+    for twin in (pickle.loads(pickle.dumps(skill)), copy.deepcopy(skill), learn.Skill.from_json(skill.to_json())):
+        assert twin.to_json() == skill.to_json()
+    with pytest.raises(ValueError, match="nope.json"):
+        learn.load_skill(tmp_path / "nope.json")

@@ -145,10 +145,12 @@ impl PyCartesianDmp {
         Ok((array1(py, out.iter().map(|(x, _)| *x)), p, q))
     }
 
+    /// Position (3,) [m] of the current state.
     #[getter]
     fn position<'py>(&self, py: Python<'py>) -> A1<'py> {
         array1(py, self.0.state.system().0.y.iter().copied())
     }
+    /// Orientation (4,) (w, x, y, z) of the current state.
     #[getter]
     fn orientation<'py>(&self, py: Python<'py>) -> A1<'py> {
         array1(py, self.0.state.system().1.q.to_array())
@@ -170,6 +172,16 @@ impl PyCartesianDmp {
 /// The bi-manual task SS-DMP: absolute and relative Cartesian poses on one phase.
 #[pyclass(module = "pbd.dmp", name = "BimanualDmp")]
 pub struct PyBimanualDmp(Player<pbd_dmp::BimanualSystem>);
+
+impl PyBimanualDmp {
+    /// A Python DMP at the start state of `model`.
+    pub(crate) fn from_model(model: pbd_dmp::BimanualDmp) -> Self {
+        Self(Player::new(model))
+    }
+    pub(crate) fn model(&self) -> &pbd_dmp::BimanualDmp {
+        &self.0.model
+    }
+}
 
 #[pymethods]
 impl PyBimanualDmp {
@@ -269,6 +281,7 @@ impl PyVectorDmp {
             VectorDmp::fit(s, &t, &y).map_err(value_error)?,
         )))
     }
+    /// The current values (D,).
     #[getter]
     fn values<'py>(&self, py: Python<'py>) -> A1<'py> {
         array1(py, self.0.state.system().y.iter().copied())
@@ -314,6 +327,7 @@ macro_rules! player_methods {
             fn reset(&mut self) {
                 self.0.model.reset(&mut self.0.state);
             }
+            /// The current phase `x` (eq. 10; 1 at the start, decreasing).
             #[getter]
             fn phase(&self) -> f64 {
                 self.0.state.phase()
@@ -323,10 +337,12 @@ macro_rules! player_methods {
             fn direction(&self) -> &'static str {
                 self.0.direction()
             }
+            /// Temporal scaling `tau`: the demonstration's duration [s].
             #[getter]
             fn tau(&self) -> f64 {
                 self.0.model.tau()
             }
+            /// The phase at `t = tau` (`exp(-alpha_x)`), where the forward system ends.
             #[getter]
             fn final_phase(&self) -> f64 {
                 self.0.model.final_phase()
@@ -337,16 +353,20 @@ macro_rules! player_methods {
             fn weights<'py>(&self, py: Python<'py>, reverse: bool) -> A2<'py> {
                 self.0.weights(py, reverse)
             }
+            /// The model as JSON (the `pbd-dmp` file format; the state is not stored).
             fn to_json(&self) -> String {
                 self.0.model.to_json()
             }
+            /// Reads a model from its JSON form (version, sizes and finiteness checked).
             #[staticmethod]
             fn from_json(text: &str) -> PyResult<Self> {
                 Ok(Self(Player::load(text)?))
             }
+            /// Writes `to_json()` to `path`.
             fn save(&self, path: &str) -> PyResult<()> {
                 write(path, &self.0.model.to_json())
             }
+            /// Reads a model file (`from_json` of its text).
             #[staticmethod]
             fn load(path: &str) -> PyResult<Self> {
                 Self::from_json(&read(path)?)
@@ -362,7 +382,7 @@ player_methods!(PyVectorDmp, "VectorDmp");
 /// A phase-indexed RBF signal: the speed profile `nu(x)` (eq. 16), force or stiffness
 /// profiles. `values` are `(K,)` or `(K, D)`.
 #[pyclass(module = "pbd.dmp", name = "PhaseSignal")]
-pub struct PyPhaseSignal(PhaseSignal);
+pub struct PyPhaseSignal(pub(crate) PhaseSignal);
 
 fn signal_values(values: &PyArrayLikeDyn<'_, f64, AllowTypeChange>) -> PyResult<(Vec<f64>, usize)> {
     let v = values.as_array();
@@ -392,15 +412,26 @@ impl PyPhaseSignal {
             PhaseSignal::fit(&s, &x, &v, dim).map_err(value_error)?,
         ))
     }
-    /// A signal equal to `value` (1-D) at every phase.
+    /// A signal equal to `value` at every phase: a number (1-D signal) or a `(D,)` vector.
     #[staticmethod]
     #[pyo3(signature = (value, *, n_basis=30, alpha_x=2.0))]
     fn constant(
-        value: PyArrayLike1<'_, f64, AllowTypeChange>,
+        value: PyArrayLikeDyn<'_, f64, AllowTypeChange>,
         n_basis: usize,
         alpha_x: f64,
     ) -> PyResult<Self> {
-        let v = vec1("value", &value, None)?;
+        let a = value.as_array();
+        if a.ndim() > 1 {
+            return Err(value_error(format!(
+                "value: a number or a (D,) vector, got shape {:?}",
+                a.shape()
+            )));
+        }
+        let v: Vec<f64> = a.iter().copied().collect();
+        if v.is_empty() {
+            return Err(value_error("value: needs at least one component"));
+        }
+        crate::convert::finite("value", v.iter())?;
         let s = settings(n_basis, 48.0, alpha_x, 0.0);
         Ok(Self(PhaseSignal::constant(&s, &v).map_err(value_error)?))
     }
@@ -422,13 +453,16 @@ impl PyPhaseSignal {
             .map_err(value_error)?;
         Ok(matrix(py, vals.len(), self.0.dim(), |r, c| vals[r][c]))
     }
+    /// Number of dimensions D of the signal.
     #[getter]
     fn dim(&self) -> usize {
         self.0.dim()
     }
+    /// The signal as JSON.
     fn to_json(&self) -> String {
         self.0.to_json()
     }
+    /// Reads a signal from its JSON form.
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<Self> {
         Ok(Self(PhaseSignal::from_json(text).map_err(value_error)?))
@@ -462,6 +496,8 @@ macro_rules! copy_and_pickle {
         }
     };
 }
+
+pub(crate) use copy_and_pickle;
 
 copy_and_pickle!(PyCartesianDmp);
 copy_and_pickle!(PyBimanualDmp);

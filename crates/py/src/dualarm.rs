@@ -235,6 +235,7 @@ impl PyModel {
         ))
     }
 
+    /// Number of joints (degrees of freedom) of the model.
     #[getter]
     fn nv(&self) -> usize {
         self.model.nv()
@@ -245,14 +246,17 @@ impl PyModel {
     fn warnings(&self) -> Vec<String> {
         self.model.warnings.iter().map(|w| w.to_string()).collect()
     }
+    /// The robot's name from the URDF.
     #[getter]
     fn name(&self) -> String {
         self.model.name.clone()
     }
+    /// Joint names in dof order (the order of every `q`, `qdot`, `tau`).
     #[getter]
     fn joint_names(&self) -> Vec<String> {
         self.model.joint_names()
     }
+    /// Names of every frame (links and fixed frames), in frame-index order.
     #[getter]
     fn frame_names(&self) -> Vec<String> {
         self.model.frame_names()
@@ -270,34 +274,42 @@ impl PyModel {
             self.model.arms[1].dofs.clone(),
         )
     }
+    /// Dofs both arms' chains share (a torso), in dof order.
     #[getter]
     fn shared_dofs(&self) -> Vec<usize> {
         self.model.shared_dofs.clone()
     }
+    /// Joint torque limits (nv,) [N m] from the URDF.
     #[getter]
     fn effort_limits<'py>(&self, py: Python<'py>) -> A1<'py> {
         array1(py, self.model.joints.iter().map(|j| j.effort))
     }
+    /// Joint velocity limits (nv,) [rad/s] from the URDF.
     #[getter]
     fn velocity_limits<'py>(&self, py: Python<'py>) -> A1<'py> {
         array1(py, self.model.joints.iter().map(|j| j.velocity))
     }
+    /// Lower joint position limits (nv,) [rad] from the URDF.
     #[getter]
     fn lower_limits<'py>(&self, py: Python<'py>) -> A1<'py> {
         array1(py, self.model.joints.iter().map(|j| j.lower))
     }
+    /// Upper joint position limits (nv,) [rad] from the URDF.
     #[getter]
     fn upper_limits<'py>(&self, py: Python<'py>) -> A1<'py> {
         array1(py, self.model.joints.iter().map(|j| j.upper))
     }
+    /// Gravity vector (3,) [m/s^2] in the base frame.
     #[getter]
     fn gravity<'py>(&self, py: Python<'py>) -> A1<'py> {
         array1(py, self.model.gravity.iter().copied())
     }
 
+    /// Index of the frame `name` (`ValueError` if there is none).
     fn frame_index(&self, name: &str) -> PyResult<usize> {
         self.model.frame_index(name).map_err(value_error)
     }
+    /// Dof index of the joint `name` (`ValueError` if there is none).
     fn joint_index(&self, name: &str) -> PyResult<usize> {
         self.model
             .joint_index(name)

@@ -57,10 +57,12 @@ pub struct PyDemo(pl::Demo);
 
 #[pymethods]
 impl PyDemo {
+    /// A name for messages (the file name or the generator id).
     #[getter]
     fn name(&self) -> String {
         self.0.name.clone()
     }
+    /// Free text from the file's `subject` field.
     #[getter]
     fn subject(&self) -> String {
         self.0.subject.clone()
@@ -89,6 +91,7 @@ impl PyDemo {
     fn forearm(&self) -> (f64, f64) {
         (self.0.model.arms[0].forearm, self.0.model.arms[1].forearm)
     }
+    /// Duration from the first to the last sample [s].
     fn duration(&self) -> f64 {
         self.0.duration()
     }
@@ -109,6 +112,7 @@ impl PyDemo {
     fn to_text(&self) -> String {
         pl::write_demo(&self.0)
     }
+    /// Writes the demonstration in the `pbd-demo` text format to `path`.
     fn save(&self, path: PathBuf) -> PyResult<()> {
         pl::format::save_demo(&self.0, &path).map_err(value_error)
     }
@@ -157,10 +161,12 @@ pub struct PyDemoSet {
 
 #[pymethods]
 impl PyDemoSet {
+    /// The demonstrations of the set.
     #[getter]
     fn demos(&self) -> Vec<PyDemo> {
         self.set.demos.iter().cloned().map(PyDemo).collect()
     }
+    /// The seed the set was generated from.
     #[getter]
     fn seed(&self) -> u64 {
         self.set.seed
@@ -303,10 +309,16 @@ impl PyLearned {
     fn skill_json(&self) -> String {
         self.0.skill.to_json()
     }
+    /// The learned skill (`pbd.learn.Skill`, as `save` writes it).
+    #[getter]
+    fn skill(&self) -> crate::skill::PySkill {
+        crate::skill::PySkill(self.0.skill.clone())
+    }
     /// The bi-manual SS-DMP alone (`pbd.dmp.BimanualDmp.from_json` reads it).
     fn dmp_json(&self) -> String {
         self.0.skill.dmp.to_json()
     }
+    /// Writes the skill file to `path`.
     fn save(&self, path: PathBuf) -> PyResult<()> {
         self.0.skill.save(&path).map_err(value_error)
     }
@@ -542,6 +554,7 @@ pub fn register(parent: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tangents, &m)?)?;
     m.add_function(wrap_pyfunction!(w_a_schedule, &m)?)?;
     m.add_class::<PyStiffnessEstimator>()?;
+    crate::skill::register(&m)?;
     m.add("SKILL_FORMAT_VERSION", pl::skill::SKILL_FORMAT_VERSION)?;
     m.add("DEMO_FORMAT_VERSION", pl::format::DEMO_FORMAT_VERSION)?;
     // the plant's start posture (wire joint order), the naive initial configuration

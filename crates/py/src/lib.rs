@@ -8,6 +8,7 @@ mod dualarm;
 mod learn;
 mod log;
 mod quat;
+mod skill;
 
 #[pymodule]
 fn _pbd(m: &Bound<'_, PyModule>) -> PyResult<()> {

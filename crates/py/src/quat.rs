@@ -176,6 +176,7 @@ fn normalize<'py>(py: Python<'py>, a: In<'py>) -> Out<'py> {
     })
 }
 
+/// Hamilton product `a b` (4,) (or row by row on `(N, 4)` batches).
 #[pyfunction]
 fn mul<'py>(py: Python<'py>, a: In<'py>, b: In<'py>) -> Out<'py> {
     binary(py, [("a", &a), ("b", &b)], &[4], |a, b| {
@@ -183,6 +184,7 @@ fn mul<'py>(py: Python<'py>, a: In<'py>, b: In<'py>) -> Out<'py> {
     })
 }
 
+/// Conjugate (4,) (the inverse of a unit quaternion).
 #[pyfunction]
 fn conj<'py>(py: Python<'py>, a: In<'py>) -> Out<'py> {
     unary(py, "q", &a, &[4], |q| q.conj().to_array())
@@ -209,6 +211,7 @@ fn rotation_error<'py>(py: Python<'py>, a: In<'py>, b: In<'py>) -> Out<'py> {
     })
 }
 
+/// World-frame angular velocity (3,) [rad/s] that turns `q0` into `q1` in `dt` seconds.
 #[pyfunction]
 fn angular_velocity<'py>(py: Python<'py>, q0: In<'py>, q1: In<'py>, dt: f64) -> Out<'py> {
     if !(dt.is_finite() && dt > 0.0) {
@@ -221,11 +224,13 @@ fn angular_velocity<'py>(py: Python<'py>, q0: In<'py>, q1: In<'py>, dt: f64) -> 
     })
 }
 
+/// `a^t = exp(t log a)` (4,).
 #[pyfunction]
 fn powf<'py>(py: Python<'py>, a: In<'py>, t: f64) -> Out<'py> {
     unary(py, "q", &a, &[4], |q| q.powf(t).to_array())
 }
 
+/// Spherical interpolation (4,) from `a` (t = 0) to `b` (t = 1), shortest path.
 #[pyfunction]
 fn slerp<'py>(py: Python<'py>, a: In<'py>, b: In<'py>, t: f64) -> Out<'py> {
     binary(py, [("a", &a), ("b", &b)], &[4], |a, b| {
@@ -233,6 +238,7 @@ fn slerp<'py>(py: Python<'py>, a: In<'py>, b: In<'py>, t: f64) -> Out<'py> {
     })
 }
 
+/// The vector `v` (3,) rotated by `a`.
 #[pyfunction]
 fn rotate<'py>(py: Python<'py>, a: In<'py>, v: In<'py>) -> Out<'py> {
     let (qs, bq) = Rows::quats("q", &a)?;
@@ -247,6 +253,7 @@ fn rotate<'py>(py: Python<'py>, a: In<'py>, v: In<'py>) -> Out<'py> {
     )
 }
 
+/// The rotation by `angle` [rad] about the unit `axis` (3,) as a quaternion (4,).
 #[pyfunction]
 fn from_axis_angle<'py>(py: Python<'py>, axis: In<'py>, angle: f64) -> Out<'py> {
     make_quats(py, "axis", &axis, &[3], |v| {
@@ -261,6 +268,7 @@ fn to_axis_angle<'py>(py: Python<'py>, a: Arr<'py>) -> PyResult<(Bound<'py, PyAr
     Ok((array1(py, axis.iter().copied()), angle))
 }
 
+/// The rotation matrix (3, 3) of `a`.
 #[pyfunction]
 fn to_rotation_matrix<'py>(py: Python<'py>, a: In<'py>) -> Out<'py> {
     unary(py, "q", &a, &[3, 3], |q| -> [f64; 9] {
@@ -269,6 +277,7 @@ fn to_rotation_matrix<'py>(py: Python<'py>, a: In<'py>) -> Out<'py> {
     })
 }
 
+/// The quaternion (4,) of a rotation matrix (3, 3).
 #[pyfunction]
 fn from_rotation_matrix<'py>(py: Python<'py>, m: In<'py>) -> Out<'py> {
     make_quats(py, "R", &m, &[3, 3], |v| {

@@ -157,8 +157,8 @@ class PhaseSignal:
             regularization: float = 1e-10) -> PhaseSignal:
         """Fits `values` `(K,)` or `(K, D)` at `phases` `(K,)` in (0, 1]."""
     @staticmethod
-    def constant(value: float, *, n_basis: int = 30, alpha_x: float = 2.0) -> PhaseSignal:
-        """A signal equal to `value` (1-D) at every phase."""
+    def constant(value: float | ArrayLike, *, n_basis: int = 30, alpha_x: float = 2.0) -> PhaseSignal:
+        """A signal equal to `value` at every phase: a number (1-D signal) or a `(D,)` vector."""
     @staticmethod
     def from_json(text: str) -> PhaseSignal: ...
     def __copy__(self) -> PhaseSignal: ...

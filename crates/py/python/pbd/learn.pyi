@@ -11,7 +11,9 @@ from typing import Any, final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Demo", "DemoSet", "Learned", "read_demo", "parse_demo", "read_demo_dir", "generate", "observe_demo", "learn", "evaluate_skill", "run_embedded_demo", "blend", "tangents", "w_a_schedule", "StiffnessEstimator", "SKILL_FORMAT_VERSION", "DEMO_FORMAT_VERSION", "HOME_Q"]
+from pbd.dmp import BimanualDmp, PhaseSignal
+
+__all__ = ["Demo", "DemoSet", "Learned", "read_demo", "parse_demo", "read_demo_dir", "generate", "observe_demo", "learn", "evaluate_skill", "run_embedded_demo", "blend", "tangents", "w_a_schedule", "StiffnessEstimator", "Skill", "Segment", "GripperEvent", "InitialConfiguration", "Refinement", "load_skill", "SKILL_FORMAT_VERSION", "DEMO_FORMAT_VERSION", "HOME_Q"]
 
 _Array = NDArray[np.float64]
 _Path = str | os.PathLike[str]
@@ -90,6 +92,9 @@ class Learned:
         """Step 8: the initial configuration and its figures."""
     def timings(self) -> dict[str, float]:
         """Wall time of each stage [s]."""
+    @property
+    def skill(self) -> Skill:
+        """The learned skill (as `save` writes it)."""
     def dmp_json(self) -> str:
         """The bi-manual SS-DMP alone (`pbd.dmp.BimanualDmp.from_json` reads it)."""
     def skill_json(self) -> str:
@@ -139,3 +144,187 @@ def w_a_schedule(times: ArrayLike, f_a: ArrayLike, *, onset_force: float = 5.0, 
                  lead_s: float = 0.5, ramp_s: float = 2.0, low: float = 0.05) -> _Array | None:
     """The `W_a` schedule (K,) at nominal times `times` [s] from `|F_a|` [N]; None without
     absolute contact."""
+
+@final
+class Segment:
+    """One segment of the task plan."""
+
+    @property
+    def label(self) -> str:
+        """The segment's name (`approach`, `insert_relative`, ...)."""
+    @property
+    def t_start(self) -> float:
+        """Start on the nominal time axis [s]."""
+    @property
+    def t_end(self) -> float:
+        """End on the nominal time axis [s]."""
+    @property
+    def x_start(self) -> float:
+        """Phase at the start (eq. 10; `x_start > x_end`)."""
+    @property
+    def x_end(self) -> float:
+        """Phase at the end."""
+
+@final
+class GripperEvent:
+    """A gripper command along the task."""
+
+    @property
+    def x(self) -> float:
+        """Phase at which the command is given (eq. 10)."""
+    @property
+    def t(self) -> float:
+        """Nominal time [s]."""
+    @property
+    def arm(self) -> str:
+        """`"left"`, `"right"` or `"both"`."""
+    @property
+    def action(self) -> str:
+        """`"open"` or `"close"`."""
+
+@final
+class InitialConfiguration:
+    """The robot's initial configuration and what it achieves along the learned task."""
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Joint names, the order of `q` and of `posture`'s columns."""
+    @property
+    def q(self) -> _Array:
+        """Joint positions (n,) [rad]."""
+    def by_name(self) -> dict[str, float]:
+        """`{joint name: position [rad]}`, in `joint_names` order."""
+    @property
+    def posture(self) -> _Array:
+        """The joint path the configuration search tracked along the task (P, n) [rad]."""
+    @property
+    def posture_phases(self) -> _Array:
+        """Phase of each `posture` row (P,), decreasing from 1."""
+    @property
+    def min_limit_margin_deg(self) -> float:
+        """Smallest joint-limit margin over the task [deg]."""
+    @property
+    def tightest_joint(self) -> str:
+        """The joint with the smallest margin."""
+    @property
+    def min_manipulability(self) -> float:
+        """Smallest arm manipulability over the task."""
+    @property
+    def manipulability_threshold(self) -> float:
+        """The manipulability the search required."""
+    @property
+    def min_alignment_margin_deg(self) -> float | None:
+        """Smallest distance from a shoulder, elbow or wrist alignment over the task [deg]."""
+    @property
+    def max_position_error(self) -> float:
+        """Largest tool position error over the task [m]."""
+    @property
+    def max_orientation_error_deg(self) -> float:
+        """Largest tool orientation error over the task [deg]."""
+    @property
+    def candidates(self) -> tuple[int, int]:
+        """Candidates the search tried, and how many were feasible."""
+
+@final
+class Refinement:
+    """What kinesthetic refinement adds: `nu(x)` (eq. 16, 1-D), forces and torques along the
+    phase (eq. 21-24, 12-D: `F_a, M_a, F_r, M_r` [N, N m]), the environment stiffness (eq. 25,
+    6-D [N/m]), the `W_a` schedule (6-D, in [0, 1]) and the refinement cycles (eq. 19-20)."""
+
+    def __new__(cls, *, nu: PhaseSignal | None = None, force: PhaseSignal | None = None,
+                stiffness: PhaseSignal | None = None, w_a: PhaseSignal | None = None,
+                cycles: int = 0) -> Refinement: ...
+    @property
+    def nu(self) -> PhaseSignal | None:
+        """The learned speed profile `nu(x)` (eq. 16), or None (`nu = 1`)."""
+    @nu.setter
+    def nu(self, value: PhaseSignal | None) -> None: ...
+    @property
+    def force(self) -> PhaseSignal | None:
+        """Absolute and relative forces and torques along the phase (12-D), or None."""
+    @force.setter
+    def force(self, value: PhaseSignal | None) -> None: ...
+    @property
+    def stiffness(self) -> PhaseSignal | None:
+        """The environment stiffness along the phase (6-D) [N/m], or None."""
+    @stiffness.setter
+    def stiffness(self, value: PhaseSignal | None) -> None: ...
+    @property
+    def w_a(self) -> PhaseSignal | None:
+        """The absolute-task weight `W_a` along the phase (6-D), or None."""
+    @w_a.setter
+    def w_a(self, value: PhaseSignal | None) -> None: ...
+    @property
+    def cycles(self) -> int:
+        """Refinement cycles applied (eq. 19-20)."""
+    @cycles.setter
+    def cycles(self, value: int) -> None: ...
+    def to_json(self) -> str:
+        """The refinement as JSON (the skill file's `refinement` object)."""
+    @staticmethod
+    def from_json(text: str) -> Refinement:
+        """Parses a skill file's `refinement` object."""
+    def __copy__(self) -> Refinement: ...
+    def __deepcopy__(self, memo: dict[int, Any], /) -> Refinement: ...
+    def __reduce__(self) -> tuple[Any, tuple[str]]:
+        """Pickles as the JSON form."""
+
+@final
+class Skill:
+    """A learned bi-manual skill: SS-DMPs (eq. 1-16), task plan, gripper events, spread,
+    initial configuration and what refinement added. Edits that would make the file invalid
+    raise `ValueError` and change nothing."""
+
+    @staticmethod
+    def from_json(text: str) -> Skill:
+        """Parses a skill file's text (format and version checked, every field validated)."""
+    @staticmethod
+    def load(path: _Path) -> Skill:
+        """Reads a skill file (errors name the file and the field)."""
+    def to_json(self) -> str:
+        """The skill file's text (pretty-printed JSON)."""
+    def save(self, path: _Path) -> None:
+        """Writes the skill file."""
+    def __copy__(self) -> Skill: ...
+    def __deepcopy__(self, memo: dict[int, Any], /) -> Skill: ...
+    def __reduce__(self) -> tuple[Any, tuple[str]]:
+        """Pickles as the JSON form."""
+    @property
+    def format_version(self) -> int:
+        """Version of the skill file format."""
+    @property
+    def tau(self) -> float:
+        """Nominal duration of the task [s]."""
+    @property
+    def dmp(self) -> BimanualDmp:
+        """The bi-manual SS-DMP (a copy, at its start state); assigning one replaces it."""
+    @dmp.setter
+    def dmp(self, value: BimanualDmp) -> None: ...
+    @property
+    def segments(self) -> list[Segment]:
+        """The task plan, in order."""
+    def segment(self, label: str) -> Segment:
+        """The segment labelled `label` (`KeyError` naming the labels there are)."""
+    @property
+    def gripper(self) -> list[GripperEvent]:
+        """Gripper commands along the phase."""
+    @property
+    def initial_configuration(self) -> InitialConfiguration:
+        """Where the robot starts and what that start achieves along the task."""
+    @property
+    def refinement(self) -> Refinement:
+        """What kinesthetic refinement added (a copy: assign the edited copy back)."""
+    @refinement.setter
+    def refinement(self, value: Refinement) -> None: ...
+    @property
+    def is_refined(self) -> bool:
+        """Whether refinement added a speed, force, stiffness or `W_a` profile."""
+    @property
+    def spread(self) -> dict[str, _Array]:
+        """The demonstrations' spread per phase: `phase, time, p_a, p_r, q_a, q_r, time_spread`."""
+    @property
+    def provenance(self) -> dict[str, Any]:
+        """Where the skill came from (tool, version, demonstrations, settings, robot)."""
+
+def load_skill(path: _Path) -> Skill:
+    """Reads a skill file (`Skill.load`)."""
