@@ -40,9 +40,11 @@ demo: develop
 	$(PY) examples/demo_play.py
 	$(PY) examples/demo_assembly.py
 
-lint: venv
+# the wheel's type stubs against the installed wheel (mypy's stubtest) belong to the lint too
+lint: develop
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets $(CARGO_PROFILE) -- -D warnings
+	$(PY) -m mypy.stubtest pbd
 
 rust-test: venv
 	cargo test --workspace $(CARGO_PROFILE)

@@ -16,10 +16,12 @@ import numpy as np
 import pytest
 
 from pbd_sim.ipc import PlantEndpoint
-from pbd_sim.plant import DEFAULT_Q0
+from pbd_sim.plant import DEFAULT_Q0, default_hold
+from pbd_sim.scene import SceneParams
 from pbd_sim.wire import PlantState
 
 pbd_log = pytest.importorskip("pbd.log")
+quat = pytest.importorskip("pbd.quat")
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 PY = sys.executable
@@ -103,6 +105,63 @@ def test_demo_assembly_succeeds(tmp_path, pbd_ctrl):
     print(f"demo tracking RMS {rms * 1e3:.3f} mm")
     assert rms <= 2e-3
     assert not any(k in (EV["timeout"], EV["bad_state"], EV["wrong_seq"]) for k, _, _ in events(log))
+    check_ros2_profile(tmp_path / "demo.mcap", log)
+
+
+def check_ros2_profile(path, log):
+    """Every channel of a log decodes with the standard ROS 2 decoder (`mcap-ros2-support`),
+    `/robot_description` holds the URDF, `/joint_states` names the joints, `/tf` is a complete
+    tree over the URDF's links plus both tubes, and chaining it reproduces the controller's
+    TCP position (`/pbd/reference`); the scenario is in the metadata."""
+    import xml.etree.ElementTree as ET
+
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from pbd_sim.wire import JOINT_NAMES
+
+    decoded, urdf, tf, joint_states = {}, None, [], []
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        assert reader.get_header().profile == "ros2"
+        assert "mode" in {m.name: m for m in reader.iter_metadata()}["scenario"].metadata["toml"]
+        for schema, channel, message, msg in reader.iter_decoded_messages():
+            decoded[channel.topic] = decoded.get(channel.topic, 0) + 1
+            if channel.topic == "/robot_description":
+                urdf = msg.data
+            elif channel.topic == "/tf":
+                tf.append((message.log_time, msg))
+            elif channel.topic == "/joint_states":
+                joint_states.append(msg)
+        chunks = {c.compression for c in reader.get_summary().chunk_indexes}
+    assert chunks == {"zstd"}
+    assert {"/robot_description", "/tf", "/joint_states", "/left_wrist/wrench", "/right_wrist/wrench",
+            "/pbd/state", "/pbd/reference", "/pbd/events"} <= set(decoded)
+    assert list(joint_states[-1].name) == list(JOINT_NAMES) and len(joint_states[-1].position) == len(JOINT_NAMES)
+    links = {link.get("name") for link in ET.fromstring(urdf).iter("link")}
+    stamp, last = tf[-1]
+    parent = {t.child_frame_id: t.header.frame_id for t in last.transforms}
+    roots = {p for p in parent.values() if p not in parent}
+    assert len(roots) == 1 and set(parent) | roots == links | {"tube_a", "tube_b"}
+
+    def world(msg, frame):  # position and rotation matrix of `frame` in the root
+        if frame in roots:
+            return np.zeros(3), np.eye(3)
+        t = next(t for t in msg.transforms if t.child_frame_id == frame)
+        p0, r0 = world(msg, t.header.frame_id)
+        v, q = t.transform.translation, t.transform.rotation
+        return p0 + r0 @ [v.x, v.y, v.z], r0 @ quat.to_rotation_matrix([q.w, q.x, q.y, q.z])
+
+    ref = log["/pbd/reference"]
+    k = int(np.argmin(abs(ref["log_time"] - stamp * 1e-9)))
+    np.testing.assert_allclose(world(last, "left_tcp")[0], ref["tcp_left"][k], atol=1e-9)
+    # while held, tube A sits where the plant's nominal grasp puts it
+    first = tf[0][1]
+    hold = default_hold(SceneParams().length_a)
+    p_tcp, r_tcp = world(first, "left_tcp")
+    p_tube, r_tube = world(first, "tube_a")
+    np.testing.assert_allclose(p_tube, p_tcp + r_tcp @ hold.pos, atol=1e-9)
+    np.testing.assert_allclose(r_tube, r_tcp @ quat.to_rotation_matrix(hold.quat), atol=1e-9)
 
 
 class FakePlant:

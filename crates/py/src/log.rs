@@ -3,7 +3,8 @@
 //! Channels are expected in the encoding `pbd-ctrl` writes, which Foxglove also plots: message
 //! encoding `cdr` (little-endian) with `ros2msg` schemas made of numeric scalars, fixed-size
 //! numeric arrays (`float64[15] q`) and strings; chunks may be uncompressed or zstd-compressed. Every field becomes one array with one row per
-//! message (`(K,)` or `(K, N)`), plus `log_time` in seconds.
+//! message (`(K,)` or `(K, N)`), plus `log_time` in seconds. The standard ROS 2 channels of the
+//! `ros2` profile (`/tf`, `/joint_states`, ...) are skipped.
 
 use crate::convert::value_error;
 use numpy::ndarray::{Array1, Array2};
@@ -246,8 +247,9 @@ impl Channel {
     }
 }
 
-/// Reads every channel of an MCAP file: `{topic: {field: array, "log_time": seconds}}`.
-/// With `allow_truncated`, a file cut short (a crashed writer) yields the messages before
+/// Reads every channel of an MCAP file: `{topic: {field: array, "log_time": seconds}}`
+/// (the standard ROS 2 channels `/tf`, `/joint_states`, the wrenches and `/robot_description`
+/// are skipped: open those with ROS 2 tools or Foxglove). With `allow_truncated`, a file cut short (a crashed writer) yields the messages before
 /// the cut instead of an error.
 #[pyfunction]
 #[pyo3(signature = (path, allow_truncated=false))]
@@ -283,6 +285,9 @@ fn read_mcap<'py>(
                 .schema
                 .as_ref()
                 .ok_or_else(|| value_error(format!("{path}: channel `{topic}` has no schema")))?;
+            if is_standard_ros2(&schema.name) {
+                continue;
+            }
             let text = String::from_utf8_lossy(&schema.data);
             let fields = parse_schema(&text)
                 .map_err(|e| value_error(format!("{path}: schema `{}`: {e}", schema.name)))?;
@@ -296,7 +301,9 @@ fn read_mcap<'py>(
                 },
             );
         }
-        let channel = channels.get_mut(topic).expect("inserted above");
+        let Some(channel) = channels.get_mut(topic) else {
+            continue; // a standard ROS 2 channel
+        };
         channel
             .decode(&message.data, message.log_time)
             .map_err(|e| value_error(format!("{path}: channel `{topic}`: {e}")))?;
@@ -306,6 +313,15 @@ fn read_mcap<'py>(
         out.set_item(topic, channel.into_dict(py)?)?;
     }
     Ok(out)
+}
+
+/// The standard ROS 2 messages `pbd-ctrl` adds for Foxglove (`JointState`, `TFMessage`,
+/// `WrenchStamped`, `String`): variable-length and nested, they are left to ROS 2 tools; the
+/// same numbers are on the `/pbd/...` channels.
+fn is_standard_ros2(schema_name: &str) -> bool {
+    ["sensor_msgs/", "tf2_msgs/", "geometry_msgs/", "std_msgs/"]
+        .iter()
+        .any(|p| schema_name.starts_with(p))
 }
 
 pub fn register(parent: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -291,6 +291,9 @@ pub struct LogConfig {
     /// Ring capacity in records, [`LOG_CAPACITY_MIN`]..=[`LOG_CAPACITY_MAX`] (a tick writes
     /// three records; the logger drains the ring every millisecond).
     pub capacity: usize,
+    /// Rate of the standard ROS 2 topics (`/joint_states`, `/tf`, the wrist wrenches) in
+    /// simulation time [Hz], 0 (off) ..= [`ROS_RATE_MAX_HZ`] (`docs/logging.md`).
+    pub ros_rate_hz: f64,
 }
 
 impl Default for LogConfig {
@@ -298,9 +301,13 @@ impl Default for LogConfig {
         Self {
             path: "out/run.mcap".into(),
             capacity: 1 << 15,
+            ros_rate_hz: 100.0,
         }
     }
 }
+
+/// Largest `[log] ros_rate_hz` (the loop rate) [Hz].
+pub const ROS_RATE_MAX_HZ: f64 = 2000.0;
 
 /// The plant's start posture (`pbd_sim.plant.DEFAULT_Q0`, compared by a test).
 pub const DEFAULT_HOME: [f64; N_JOINTS] = pbd_learn::config::HOME_Q;
@@ -806,6 +813,9 @@ pub struct Config {
     pub play: PlayConfig,
     /// URDF of the robot model.
     pub urdf: String,
+    /// The TOML text the configuration was read from (stored in the log).
+    #[serde(skip)]
+    pub source: String,
 }
 
 fn finite(what: &str, v: f64, min: f64) -> Result<(), ConfigError> {
@@ -845,10 +855,11 @@ fn one_line(text: &str, e: &toml::de::Error) -> String {
 impl Config {
     /// Parses TOML text (`path` only names it in errors) and validates it.
     pub fn from_toml(text: &str, path: &str) -> Result<Config, ConfigError> {
-        let c: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+        let mut c: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
             path: path.into(),
             detail: one_line(text, &e),
         })?;
+        c.source = text.into();
         c.validate()?;
         Ok(c)
     }
@@ -903,6 +914,10 @@ impl Config {
                 ("limit_margin", g.limit_margin, 0.0, 1.0),
                 ("limit_brake_s", g.limit_brake_s, 0.0, 1.0),
             ],
+        )?;
+        in_ranges(
+            "log",
+            &[("ros_rate_hz", self.log.ros_rate_hz, 0.0, ROS_RATE_MAX_HZ)],
         )?;
         if !(LOG_CAPACITY_MIN..=LOG_CAPACITY_MAX).contains(&self.log.capacity) {
             return Err(ConfigError::Invalid {

@@ -26,6 +26,7 @@ use crate::controller::{Controller, ControllerError, Events};
 use crate::ipc::{IceoryxPlant, IpcSettings, WaitMode};
 use crate::logger::{
     EventKind, EventSample, LogError, LogSink, LogSummary, Logger, Record, ReferenceSample,
+    RosContext,
 };
 use crate::pacing;
 use crate::plant::{Plant, PlantError};
@@ -569,6 +570,23 @@ pub struct LoopStatus {
     pub tracking_error: f64,
 }
 
+/// What the log's standard ROS 2 topics need (None with `[log] ros_rate_hz = 0`).
+fn ros_context(cfg: &Config) -> Result<Option<RosContext>, String> {
+    if cfg.log.ros_rate_hz <= 0.0 {
+        return Ok(None);
+    }
+    let urdf = if cfg.urdf.is_empty() {
+        crate::controller::DEFAULT_URDF.to_string()
+    } else {
+        crate::config::read_input(Path::new(&cfg.urdf)).map_err(|e| format!("{}: {e}", cfg.urdf))?
+    };
+    Ok(Some(RosContext {
+        urdf,
+        scenario: cfg.source.clone(),
+        period_s: 1.0 / cfg.log.ros_rate_hz,
+    }))
+}
+
 /// Runs the controller against `plant` until the end condition (see the module docs).
 /// `child` is the supervised plant process, if any.
 pub fn run_loop(
@@ -582,7 +600,11 @@ pub fn run_loop(
     let (sink, logger) = match log_path {
         Some(p) => {
             ensure_parent(p);
-            let (s, l) = Logger::start(p, cfg.log.capacity)?;
+            let ros = ros_context(cfg).map_err(|detail| LogError::Robot {
+                path: p.to_path_buf(),
+                detail,
+            })?;
+            let (s, l) = Logger::start(p, cfg.log.capacity, ros.as_ref())?;
             (Some(s), Some(l))
         }
         None => (None, None),

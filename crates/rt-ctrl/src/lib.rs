@@ -12,7 +12,9 @@
 //! - [`daemon`]: `pbd-ctrl run`: the supervised plant child, the lockstep or paced loop, loop
 //!   statistics, the end conditions (signal, plant exit or loss, stop request).
 //! - [`logger`]: MCAP logging from a logger thread through a wait-free ring (channels
-//!   `/pbd/state`, `/pbd/command`, `/pbd/reference`, `/pbd/loop_stats`, `/pbd/events`).
+//!   `/pbd/state`, `/pbd/command`, `/pbd/reference`, `/pbd/loop_stats`, `/pbd/events`, and
+//!   the standard ROS 2 topics of [`ros2`] for Foxglove's 3D panel).
+//! - [`ros2`]: CDR encoding and schemas of `JointState`, `TFMessage`, `WrenchStamped`, `String`.
 //! - [`pacing`]: absolute deadlines (`clock_nanosleep(TIMER_ABSTIME)`), `SCHED_FIFO`, `mlockall`.
 //! - [`service`]: the control service (iceoryx2 request-response `P/control`) and its client.
 //! - [`signals`]: SIGINT/SIGTERM as a flag read on every tick.
@@ -25,6 +27,7 @@ pub mod ipc;
 pub mod logger;
 pub mod pacing;
 pub mod plant;
+pub mod ros2;
 pub mod service;
 pub mod signals;
 pub mod stats;

@@ -6,12 +6,20 @@
 //! channel per stream, flushes a chunk every second (a crash loses at most the last second)
 //! and finalises the file when [`Logger::finish`] is called or the logger is dropped.
 //!
-//! Encoding: every channel is `cdr` (little-endian) with a `ros2msg` schema generated from the
-//! record's [`StructLayout`] (`uint64 seq`, `float64[15] q`, ...), so Foxglove plots the fields
-//! and `pbd.log.read_mcap` returns them as numpy arrays. Time stamps are simulation time, so
-//! a lockstep run with the same inputs writes the same messages.
+//! Encoding: MCAP profile `ros2`, zstd-compressed chunks. Every `/pbd/...` channel is `cdr`
+//! (little-endian) with a `pbd_msgs/msg/...` `ros2msg` schema generated from the record's
+//! [`StructLayout`] (`uint64 seq`, `float64[15] q`, ...), so Foxglove plots the fields and
+//! `pbd.log.read_mcap` returns them as numpy arrays. With a [`RosContext`] the log also holds
+//! the standard topics that show the robot in a 3D panel ([`crate::ros2`]): the URDF on
+//! `/robot_description`, `/joint_states`, `/tf` (every link and both parts) and the wrist
+//! wrenches, plus the scenario as MCAP metadata. Time stamps are simulation time, so a
+//! lockstep run with the same inputs writes the same messages.
 
-use crate::wire::{command_layout, field, state_layout, PlantCommand, PlantState, StructLayout};
+use crate::ros2::{self, Cdr, TfWriter};
+use crate::wire::{
+    command_layout, field, state_layout, PlantCommand, PlantState, StructLayout, GRIPPER_CLOSED,
+    JOINT_NAMES,
+};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
@@ -328,6 +336,35 @@ pub mod topic {
     pub const REFERENCE: &str = "/pbd/reference";
     pub const LOOP_STATS: &str = "/pbd/loop_stats";
     pub const EVENTS: &str = "/pbd/events";
+    pub const ROBOT_DESCRIPTION: &str = "/robot_description";
+    pub const JOINT_STATES: &str = "/joint_states";
+    pub const TF: &str = "/tf";
+    pub const WRENCH_LEFT: &str = "/left_wrist/wrench";
+    pub const WRENCH_RIGHT: &str = "/right_wrist/wrench";
+}
+
+/// What the standard ROS 2 topics need (`docs/logging.md`).
+pub struct RosContext {
+    /// The robot description (URDF text): published once on `/robot_description` and used
+    /// for the link transforms on `/tf`.
+    pub urdf: String,
+    /// The scenario (TOML text), stored as MCAP metadata `scenario`.
+    pub scenario: String,
+    /// Period of `/joint_states`, `/tf` and the wrenches in simulation time [s].
+    pub period_s: f64,
+}
+
+/// Names of the wrist F/T sensor frames (`crate::wire`), the wrenches' `frame_id`.
+const FT_FRAMES: [&str; 2] = ["left_ft_sensor", "right_ft_sensor"];
+
+/// The standard channels and what writing them needs.
+struct RosChannels {
+    joint_states: u16,
+    tf: u16,
+    wrench: [u16; 2],
+    tf_writer: TfWriter,
+    period_s: f64,
+    next_time: f64,
 }
 
 const EVENT_SCHEMA: &str =
@@ -341,6 +378,8 @@ pub enum LogError {
     Io { path: PathBuf, detail: String },
     #[error("the logger thread panicked")]
     Panicked,
+    #[error("log file {path}: robot description: {detail}")]
+    Robot { path: PathBuf, detail: String },
 }
 
 /// What the logger wrote.
@@ -380,6 +419,11 @@ struct Channels {
 
 type McapWriter = mcap::Writer<BufWriter<File>>;
 
+/// The schema name of a `pbd` record type (`pbd_msgs/msg/PlantState`, ...).
+fn pbd_msg(name: &str) -> String {
+    format!("pbd_msgs/msg/{name}")
+}
+
 fn add(writer: &mut McapWriter, topic: &str, name: &str, schema: &str) -> mcap::McapResult<u16> {
     let schema_id = writer.add_schema(name, "ros2msg", schema.as_bytes())?;
     writer.add_channel(schema_id, topic, "cdr", &BTreeMap::new())
@@ -393,14 +437,34 @@ fn raw_bytes<T: Copy>(value: &T) -> &[u8] {
 }
 
 impl Logger {
-    /// Creates `path` and starts the logger thread with a ring of `capacity` records.
-    pub fn start(path: &Path, capacity: usize) -> Result<(LogSink, Logger), LogError> {
+    /// Creates `path` and starts the logger thread with a ring of `capacity` records; with
+    /// `ros` the log also holds the standard ROS 2 topics.
+    pub fn start(
+        path: &Path,
+        capacity: usize,
+        ros: Option<&RosContext>,
+    ) -> Result<(LogSink, Logger), LogError> {
         let io = |e: &dyn std::fmt::Display| LogError::Io {
             path: path.to_path_buf(),
             detail: e.to_string(),
         };
+        // the description is checked before the file is created
+        let tf_writer = match ros {
+            Some(r) => {
+                let robot = |detail: String| LogError::Robot {
+                    path: path.to_path_buf(),
+                    detail,
+                };
+                let model = pbd_dualarm::Model::from_urdf_str(&r.urdf, "left_tcp", "right_tcp")
+                    .map_err(|e| robot(e.to_string()))?;
+                Some(TfWriter::new(model, &JOINT_NAMES).map_err(robot)?)
+            }
+            None => None,
+        };
         let file = File::create(path).map_err(|e| io(&e))?;
-        let options = mcap::WriteOptions::new().compression(None).profile("pbd");
+        let options = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .profile("ros2");
         let mut writer =
             McapWriter::with_options(BufWriter::new(file), options).map_err(|e| io(&e))?;
         let channels = (|| -> mcap::McapResult<Channels> {
@@ -408,31 +472,37 @@ impl Logger {
                 state: add(
                     &mut writer,
                     topic::STATE,
-                    "pbd/PlantState",
+                    &pbd_msg("PlantState"),
                     &ros2msg_schema(&state_layout()),
                 )?,
                 command: add(
                     &mut writer,
                     topic::COMMAND,
-                    "pbd/PlantCommand",
+                    &pbd_msg("PlantCommand"),
                     &ros2msg_schema(&command_layout()),
                 )?,
                 reference: add(
                     &mut writer,
                     topic::REFERENCE,
-                    "pbd/ReferenceSample",
+                    &pbd_msg("ReferenceSample"),
                     &ros2msg_schema(&reference_layout()),
                 )?,
                 loop_stats: add(
                     &mut writer,
                     topic::LOOP_STATS,
-                    "pbd/LoopStatsSample",
+                    &pbd_msg("LoopStatsSample"),
                     &ros2msg_schema(&loop_stats_layout()),
                 )?,
-                events: add(&mut writer, topic::EVENTS, "pbd/Event", EVENT_SCHEMA)?,
+                events: add(&mut writer, topic::EVENTS, &pbd_msg("Event"), EVENT_SCHEMA)?,
             })
         })()
         .map_err(|e| io(&e))?;
+        let ros_channels = match (ros, tf_writer) {
+            (Some(r), Some(tf_writer)) => {
+                Some(start_ros(&mut writer, r, tf_writer).map_err(|e| io(&e))?)
+            }
+            _ => None,
+        };
         let (producer, consumer) = ring(capacity);
         let stop = Arc::new(AtomicBool::new(false));
         let thread_stop = stop.clone();
@@ -446,7 +516,14 @@ impl Logger {
                     let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
                     libc::setpriority(libc::PRIO_PROCESS, tid, 19);
                 }
-                drain(writer, channels, consumer, &thread_stop, &thread_path)
+                drain(
+                    writer,
+                    channels,
+                    ros_channels,
+                    consumer,
+                    &thread_stop,
+                    &thread_path,
+                )
             })
             .map_err(|e| io(&e))?;
         Ok((
@@ -480,9 +557,101 @@ impl Drop for Logger {
     }
 }
 
+/// Adds the standard channels, writes the robot description and the scenario.
+fn start_ros(
+    writer: &mut McapWriter,
+    r: &RosContext,
+    tf_writer: TfWriter,
+) -> mcap::McapResult<RosChannels> {
+    let (name, text) = ros2::string_schema();
+    let description = add(writer, topic::ROBOT_DESCRIPTION, name, &text)?;
+    let (name, text) = ros2::joint_state_schema();
+    let joint_states = add(writer, topic::JOINT_STATES, name, &text)?;
+    let (name, text) = ros2::tf_schema();
+    let tf = add(writer, topic::TF, name, &text)?;
+    let (name, text) = ros2::wrench_schema();
+    let wrench = [
+        add(writer, topic::WRENCH_LEFT, name, &text)?,
+        add(writer, topic::WRENCH_RIGHT, name, &text)?,
+    ];
+    let mut buf = Vec::with_capacity(r.urdf.len() + 16);
+    Cdr::new(&mut buf).string(&r.urdf);
+    write_message(writer, description, 0, 0.0, &buf)?;
+    writer.write_metadata(&mcap::records::Metadata {
+        name: "scenario".into(),
+        metadata: BTreeMap::from([("toml".to_string(), r.scenario.clone())]),
+    })?;
+    Ok(RosChannels {
+        joint_states,
+        tf,
+        wrench,
+        tf_writer,
+        period_s: r.period_s,
+        next_time: 0.0,
+    })
+}
+
+fn write_message(
+    writer: &mut McapWriter,
+    channel_id: u16,
+    seq: u64,
+    sim_time: f64,
+    data: &[u8],
+) -> mcap::McapResult<()> {
+    let nanos = (sim_time.max(0.0) * 1e9).round() as u64;
+    writer.write_to_known_channel(
+        &mcap::records::MessageHeader {
+            channel_id,
+            sequence: seq as u32,
+            log_time: nanos,
+            publish_time: nanos,
+        },
+        data,
+    )
+}
+
+impl RosChannels {
+    /// Writes the standard topics of state `s` when their period has passed; the number of
+    /// messages written.
+    fn write(
+        &mut self,
+        writer: &mut McapWriter,
+        buf: &mut Vec<u8>,
+        s: &PlantState,
+    ) -> mcap::McapResult<u64> {
+        if s.sim_time < self.next_time {
+            return Ok(0);
+        }
+        while self.next_time <= s.sim_time {
+            self.next_time += self.period_s;
+        }
+        let t = s.sim_time;
+        let mut cdr = Cdr::new(buf);
+        cdr.header(t, "");
+        cdr.strings(&JOINT_NAMES);
+        cdr.f64s(&s.q);
+        cdr.f64s(&s.qdot);
+        cdr.f64s(&s.tau_measured);
+        write_message(writer, self.joint_states, s.seq, t, buf)?;
+        let mut written = 1;
+        for (arm, w) in [&s.wrench_left, &s.wrench_right].into_iter().enumerate() {
+            Cdr::new(buf).wrench(t, FT_FRAMES[arm], w);
+            write_message(writer, self.wrench[arm], s.seq, t, buf)?;
+            written += 1;
+        }
+        let closed = s.gripper_state.map(|g| g == GRIPPER_CLOSED);
+        if self.tf_writer.encode(buf, t, &s.q, closed) {
+            write_message(writer, self.tf, s.seq, t, buf)?;
+            written += 1;
+        }
+        Ok(written)
+    }
+}
+
 fn drain(
     mut writer: McapWriter,
     ch: Channels,
+    mut ros: Option<RosChannels>,
     mut consumer: RingConsumer<Record>,
     stop: &AtomicBool,
     path: &Path,
@@ -529,19 +698,11 @@ fn drain(
                     buf.push(0);
                 }
             }
-            let nanos = (sim_time.max(0.0) * 1e9).round() as u64;
-            writer
-                .write_to_known_channel(
-                    &mcap::records::MessageHeader {
-                        channel_id,
-                        sequence: seq as u32,
-                        log_time: nanos,
-                        publish_time: nanos,
-                    },
-                    &buf,
-                )
-                .map_err(io)?;
+            write_message(&mut writer, channel_id, seq, sim_time, &buf).map_err(io)?;
             messages += 1;
+            if let (Record::State(s), Some(r)) = (&record, ros.as_mut()) {
+                messages += r.write(&mut writer, &mut buf, s).map_err(io)?;
+            }
         }
         if stopping {
             break;
@@ -594,7 +755,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("pbd-logger-test-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("t.mcap");
-        let (mut sink, logger) = Logger::start(&path, 1024).unwrap();
+        let (mut sink, logger) = Logger::start(&path, 1024, None).unwrap();
         for k in 0..100u64 {
             let st = PlantState {
                 seq: k,

@@ -65,7 +65,7 @@ fn controller_tick_and_loop_pieces_do_not_allocate() {
     );
     let cfg = Config::from_toml(&text, "test").unwrap();
     let mut ctrl = Controller::new(&cfg).unwrap();
-    let (mut sink, logger) = Logger::start(&dir.join("t.mcap"), 1 << 14).unwrap();
+    let (mut sink, logger) = Logger::start(&dir.join("t.mcap"), 1 << 14, None).unwrap();
     let mut hist = Histogram::new();
     let mut events = Events::default();
     let prefix = format!("pbd-rust-test/{}-noalloc-ctrl", std::process::id());

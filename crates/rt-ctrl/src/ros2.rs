@@ -1,0 +1,283 @@
+//! The standard ROS 2 messages of the log's `ros2` profile (`docs/logging.md`), so that
+//! Foxglove and ROS 2 tools show the robot in 3D: `sensor_msgs/msg/JointState` with joint names,
+//! `tf2_msgs/msg/TFMessage` for every link and both parts, `geometry_msgs/msg/WrenchStamped`
+//! per wrist and the URDF as `std_msgs/msg/String`. Each message is encoded as little-endian
+//! CDR (XCDR1, what ROS 2's default middleware writes) with its `ros2msg` schema text, the
+//! dependent definitions appended as rosbag2 does.
+
+use nalgebra::Vector3;
+use pbd_dualarm::{algorithms, Data, Model, Pose};
+use pbd_quat::Quat;
+
+/// The separator between a schema's main definition and each dependency.
+const SEPARATOR: &str =
+    "================================================================================\n";
+
+const TIME: &str = "int32 sec\nuint32 nanosec\n";
+const HEADER: &str = "builtin_interfaces/Time stamp\nstring frame_id\n";
+const VECTOR3: &str = "float64 x\nfloat64 y\nfloat64 z\n";
+const QUATERNION: &str = "float64 x\nfloat64 y\nfloat64 z\nfloat64 w\n";
+
+fn schema(main: &str, deps: &[(&str, &str)]) -> String {
+    let mut s = main.to_string();
+    for (name, def) in deps {
+        s.push_str(SEPARATOR);
+        s.push_str(&format!("MSG: {name}\n{def}"));
+    }
+    s
+}
+
+/// `(schema name, schema text)` of `sensor_msgs/msg/JointState`.
+pub fn joint_state_schema() -> (&'static str, String) {
+    let main = "std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n";
+    let deps = [
+        ("std_msgs/Header", HEADER),
+        ("builtin_interfaces/Time", TIME),
+    ];
+    ("sensor_msgs/msg/JointState", schema(main, &deps))
+}
+
+/// `(schema name, schema text)` of `tf2_msgs/msg/TFMessage`.
+pub fn tf_schema() -> (&'static str, String) {
+    let deps = [
+        (
+            "geometry_msgs/TransformStamped",
+            "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/Transform transform\n",
+        ),
+        ("std_msgs/Header", HEADER),
+        ("builtin_interfaces/Time", TIME),
+        (
+            "geometry_msgs/Transform",
+            "geometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation\n",
+        ),
+        ("geometry_msgs/Vector3", VECTOR3),
+        ("geometry_msgs/Quaternion", QUATERNION),
+    ];
+    (
+        "tf2_msgs/msg/TFMessage",
+        schema("geometry_msgs/TransformStamped[] transforms\n", &deps),
+    )
+}
+
+/// `(schema name, schema text)` of `geometry_msgs/msg/WrenchStamped`.
+pub fn wrench_schema() -> (&'static str, String) {
+    let deps = [
+        ("std_msgs/Header", HEADER),
+        ("builtin_interfaces/Time", TIME),
+        (
+            "geometry_msgs/Wrench",
+            "geometry_msgs/Vector3 force\ngeometry_msgs/Vector3 torque\n",
+        ),
+        ("geometry_msgs/Vector3", VECTOR3),
+    ];
+    (
+        "geometry_msgs/msg/WrenchStamped",
+        schema(
+            "std_msgs/Header header\ngeometry_msgs/Wrench wrench\n",
+            &deps,
+        ),
+    )
+}
+
+/// `(schema name, schema text)` of `std_msgs/msg/String`.
+pub fn string_schema() -> (&'static str, String) {
+    ("std_msgs/msg/String", "string data\n".into())
+}
+
+/// A little-endian CDR message being written: the 4-byte encapsulation header, then fields
+/// aligned to their size counted from the end of the header.
+pub struct Cdr<'a> {
+    buf: &'a mut Vec<u8>,
+}
+
+impl<'a> Cdr<'a> {
+    /// Clears `buf` and writes the encapsulation header (CDR, little-endian).
+    pub fn new(buf: &'a mut Vec<u8>) -> Self {
+        buf.clear();
+        buf.extend_from_slice(&[0x00, 0x01, 0x00, 0x00]);
+        Cdr { buf }
+    }
+    fn align(&mut self, n: usize) {
+        while !(self.buf.len() - 4).is_multiple_of(n) {
+            self.buf.push(0);
+        }
+    }
+    pub fn u32(&mut self, v: u32) {
+        self.align(4);
+        self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+    pub fn i32(&mut self, v: i32) {
+        self.align(4);
+        self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+    pub fn f64(&mut self, v: f64) {
+        self.align(8);
+        self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+    /// A string: its length with the terminating NUL, the bytes, the NUL.
+    pub fn string(&mut self, s: &str) {
+        self.u32(s.len() as u32 + 1);
+        self.buf.extend_from_slice(s.as_bytes());
+        self.buf.push(0);
+    }
+    pub fn f64s(&mut self, v: &[f64]) {
+        self.u32(v.len() as u32);
+        for &x in v {
+            self.f64(x);
+        }
+    }
+    pub fn strings<S: AsRef<str>>(&mut self, v: &[S]) {
+        self.u32(v.len() as u32);
+        for s in v {
+            self.string(s.as_ref());
+        }
+    }
+    /// `std_msgs/Header` at simulation time `t` [s].
+    pub fn header(&mut self, t: f64, frame_id: &str) {
+        let ns = (t.max(0.0) * 1e9).round() as u64;
+        self.i32((ns / 1_000_000_000) as i32);
+        self.u32((ns % 1_000_000_000) as u32);
+        self.string(frame_id);
+    }
+    fn vector3(&mut self, v: &[f64]) {
+        for &x in &v[..3] {
+            self.f64(x);
+        }
+    }
+    /// One `geometry_msgs/TransformStamped`: `child` in `parent` at `pose`.
+    pub fn transform(&mut self, t: f64, parent: &str, child: &str, pose: &Pose) {
+        self.header(t, parent);
+        self.string(child);
+        self.vector3(pose.p.as_slice());
+        let [w, x, y, z] = pose.q.to_array();
+        for v in [x, y, z, w] {
+            self.f64(v);
+        }
+    }
+    /// The body of a `geometry_msgs/WrenchStamped`: `[fx, fy, fz, tx, ty, tz]` in `frame`.
+    pub fn wrench(&mut self, t: f64, frame: &str, w: &[f64; 6]) {
+        self.header(t, frame);
+        self.vector3(&w[..3]);
+        self.vector3(&w[3..]);
+    }
+}
+
+/// A part drawn in the hand that holds it: its frame relative to the tool frame while the hand
+/// is closed, left where it was when the hand opened.
+pub struct HeldPart {
+    pub name: &'static str,
+    pub tool_frame: usize,
+    /// The part's frame in the tool frame.
+    pub hold: Pose,
+    /// The part's world pose when its hand last opened.
+    released_at: Option<Pose>,
+}
+
+/// The held parts of the project's scene: tube A in the left hand, tube B in the right, each
+/// with its axis along the tool's x axis and the tool 60 mm from its far end (the plant's
+/// nominal grasp, `pbd_sim.plant.default_hold`; the controller never sees where the parts
+/// really are, so this is where it believes them).
+pub fn scene_parts(model: &Model) -> Vec<HeldPart> {
+    let hold = Pose {
+        p: Vector3::new(0.14, 0.0, 0.0),
+        q: Quat::from_axis_angle(&Vector3::y(), std::f64::consts::FRAC_PI_2)
+            .expect("the y axis is a unit axis"),
+    };
+    [("tube_a", model.arms[0].tcp), ("tube_b", model.arms[1].tcp)]
+        .into_iter()
+        .map(|(name, tool_frame)| HeldPart {
+            name,
+            tool_frame,
+            hold,
+            released_at: None,
+        })
+        .collect()
+}
+
+/// `a * b`: the pose `b` given in the frame at `a`.
+fn compose(a: &Pose, b: &Pose) -> Pose {
+    Pose::new(a.p + a.q.rotate(&b.p), a.q * b.q)
+}
+
+/// `a^-1 * b`: the pose `b` in the frame at `a`.
+fn relative(a: &Pose, b: &Pose) -> Pose {
+    let inv = a.q.conj();
+    Pose::new(inv.rotate(&(b.p - a.p)), inv * b.q)
+}
+
+/// Writes the `/tf` message of one state: every link in its parent link, the parts in the
+/// root link.
+pub struct TfWriter {
+    model: Model,
+    data: Data,
+    q: Vec<f64>,
+    /// Model dof of each wire joint.
+    dof_of_wire: Vec<usize>,
+    names: Vec<String>,
+    parts: Vec<HeldPart>,
+}
+
+impl TfWriter {
+    /// For `model` with the wire's joints `wire_joints` (each must be in the model).
+    pub fn new(model: Model, wire_joints: &[&str]) -> Result<TfWriter, String> {
+        let dof_of_wire = wire_joints
+            .iter()
+            .map(|n| {
+                model
+                    .joint_index(n)
+                    .ok_or_else(|| format!("joint `{n}` is not in the robot description"))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let parts = scene_parts(&model);
+        Ok(TfWriter {
+            data: Data::new(&model),
+            q: vec![0.0; model.nv()],
+            names: model.frame_names(),
+            dof_of_wire,
+            parts,
+            model,
+        })
+    }
+
+    /// The URDF's root link (the parent of the tree).
+    pub fn root(&self) -> &str {
+        &self.names[0]
+    }
+
+    /// Encodes the `TFMessage` of wire joint positions `q` at time `t`; `closed[i]` says
+    /// whether hand `i` holds its part. False (nothing encoded) for a non-finite `q`.
+    pub fn encode(&mut self, buf: &mut Vec<u8>, t: f64, q: &[f64], closed: [bool; 2]) -> bool {
+        for (w, &dof) in self.dof_of_wire.iter().enumerate() {
+            self.q[dof] = q[w];
+        }
+        if algorithms::forward_kinematics(&self.model, &mut self.data, &self.q).is_err() {
+            return false; // a non-finite state: no transforms (the state channel has it)
+        }
+        let links = &self.model.links;
+        let mut cdr = Cdr::new(buf);
+        let n_links = links.iter().filter(|l| l.parent.is_some()).count();
+        cdr.u32((n_links + self.parts.len()) as u32);
+        for (k, link) in links.iter().enumerate() {
+            let Some(parent) = link.parent else { continue };
+            let pose = relative(
+                &algorithms::frame_pose(&self.data, parent),
+                &algorithms::frame_pose(&self.data, k),
+            );
+            cdr.transform(t, &self.names[parent], &self.names[k], &pose);
+        }
+        for (i, part) in self.parts.iter_mut().enumerate() {
+            let in_hand = compose(
+                &algorithms::frame_pose(&self.data, part.tool_frame),
+                &part.hold,
+            );
+            let pose = if closed[i] {
+                part.released_at = None;
+                in_hand
+            } else {
+                *part.released_at.get_or_insert(in_hand)
+            };
+            cdr.transform(t, &self.names[0], part.name, &pose);
+        }
+        true
+    }
+}
