@@ -111,8 +111,8 @@ def test_demo_assembly_succeeds(tmp_path, pbd_ctrl):
 def check_ros2_profile(path, log):
     """Every channel of a log decodes with the standard ROS 2 decoder (`mcap-ros2-support`),
     `/robot_description` holds the URDF, `/joint_states` names the joints, `/tf` is a complete
-    tree over the URDF's links plus both tubes, and chaining it reproduces the controller's
-    TCP position (`/pbd/reference`); the scenario is in the metadata."""
+    tree over the URDF's links plus both tubes, chaining it reproduces the controller's TCP
+    position (`/pbd/reference`), `/parts` draws the tubes; the scenario is in the metadata."""
     import xml.etree.ElementTree as ET
 
     from mcap.reader import make_reader
@@ -120,7 +120,7 @@ def check_ros2_profile(path, log):
 
     from pbd_sim.wire import JOINT_NAMES
 
-    decoded, urdf, tf, joint_states = {}, None, [], []
+    decoded, urdf, tf, joint_states, parts = {}, None, [], [], {}
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         assert reader.get_header().profile == "ros2"
@@ -133,10 +133,18 @@ def check_ros2_profile(path, log):
                 tf.append((message.log_time, msg))
             elif channel.topic == "/joint_states":
                 joint_states.append(msg)
+            elif channel.topic == "/parts":
+                parts = {m.header.frame_id: m for m in msg.markers}
         chunks = {c.compression for c in reader.get_summary().chunk_indexes}
     assert chunks == {"zstd"}
-    assert {"/robot_description", "/tf", "/joint_states", "/left_wrist/wrench", "/right_wrist/wrench",
+    assert {"/robot_description", "/tf", "/joint_states", "/left_wrist/wrench", "/right_wrist/wrench", "/parts",
             "/pbd/state", "/pbd/reference", "/pbd/events"} <= set(decoded)
+    # the tubes drawn as cylinders of the scene's size, locked to their frames
+    sp = SceneParams()
+    for frame, radius, length in (("tube_a", sp.r_bore + sp.wall, sp.length_a), ("tube_b", sp.r_b, sp.length_b)):
+        m = parts[frame]
+        assert m.frame_locked and m.type == 3
+        np.testing.assert_allclose([m.scale.x, m.scale.z, m.pose.position.z], [2 * radius, length, -length / 2])
     assert list(joint_states[-1].name) == list(JOINT_NAMES) and len(joint_states[-1].position) == len(JOINT_NAMES)
     links = {link.get("name") for link in ET.fromstring(urdf).iter("link")}
     stamp, last = tf[-1]

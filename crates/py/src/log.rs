@@ -248,8 +248,8 @@ impl Channel {
 }
 
 /// Reads every channel of an MCAP file: `{topic: {field: array, "log_time": seconds}}`
-/// (the standard ROS 2 channels `/tf`, `/joint_states`, the wrenches and `/robot_description`
-/// are skipped: open those with ROS 2 tools or Foxglove). With `allow_truncated`, a file cut short (a crashed writer) yields the messages before
+/// (the standard ROS 2 channels `/tf`, `/joint_states`, the wrenches, `/parts` and
+/// `/robot_description` are skipped: open those with ROS 2 tools or Foxglove). With `allow_truncated`, a file cut short (a crashed writer) yields the messages before
 /// the cut instead of an error.
 #[pyfunction]
 #[pyo3(signature = (path, allow_truncated=false))]
@@ -316,12 +316,18 @@ fn read_mcap<'py>(
 }
 
 /// The standard ROS 2 messages `pbd-ctrl` adds for Foxglove (`JointState`, `TFMessage`,
-/// `WrenchStamped`, `String`): variable-length and nested, they are left to ROS 2 tools; the
-/// same numbers are on the `/pbd/...` channels.
+/// `WrenchStamped`, `MarkerArray`, `String`): variable-length and nested, they are left to
+/// ROS 2 tools; the same numbers are on the `/pbd/...` channels.
 fn is_standard_ros2(schema_name: &str) -> bool {
-    ["sensor_msgs/", "tf2_msgs/", "geometry_msgs/", "std_msgs/"]
-        .iter()
-        .any(|p| schema_name.starts_with(p))
+    [
+        "sensor_msgs/",
+        "tf2_msgs/",
+        "geometry_msgs/",
+        "std_msgs/",
+        "visualization_msgs/",
+    ]
+    .iter()
+    .any(|p| schema_name.starts_with(p))
 }
 
 pub fn register(parent: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -11,8 +11,8 @@
 //! [`StructLayout`] (`uint64 seq`, `float64[15] q`, ...), so Foxglove plots the fields and
 //! `pbd.log.read_mcap` returns them as numpy arrays. With a [`RosContext`] the log also holds
 //! the standard topics that show the robot in a 3D panel ([`crate::ros2`]): the URDF on
-//! `/robot_description`, `/joint_states`, `/tf` (every link and both parts) and the wrist
-//! wrenches, plus the scenario as MCAP metadata. Time stamps are simulation time, so a
+//! `/robot_description`, `/joint_states`, `/tf` (every link and both parts), the parts as
+//! cylinders (`/parts`) and the wrist wrenches, plus the scenario as MCAP metadata. Time stamps are simulation time, so a
 //! lockstep run with the same inputs writes the same messages.
 
 use crate::ros2::{self, Cdr, TfWriter};
@@ -341,6 +341,7 @@ pub mod topic {
     pub const TF: &str = "/tf";
     pub const WRENCH_LEFT: &str = "/left_wrist/wrench";
     pub const WRENCH_RIGHT: &str = "/right_wrist/wrench";
+    pub const PARTS: &str = "/parts";
 }
 
 /// What the standard ROS 2 topics need (`docs/logging.md`).
@@ -362,6 +363,7 @@ struct RosChannels {
     joint_states: u16,
     tf: u16,
     wrench: [u16; 2],
+    parts: u16,
     tf_writer: TfWriter,
     period_s: f64,
     next_time: f64,
@@ -574,6 +576,8 @@ fn start_ros(
         add(writer, topic::WRENCH_LEFT, name, &text)?,
         add(writer, topic::WRENCH_RIGHT, name, &text)?,
     ];
+    let (name, text) = ros2::marker_array_schema();
+    let parts = add(writer, topic::PARTS, name, &text)?;
     let mut buf = Vec::with_capacity(r.urdf.len() + 16);
     Cdr::new(&mut buf).string(&r.urdf);
     write_message(writer, description, 0, 0.0, &buf)?;
@@ -585,6 +589,7 @@ fn start_ros(
         joint_states,
         tf,
         wrench,
+        parts,
         tf_writer,
         period_s: r.period_s,
         next_time: 0.0,
@@ -644,6 +649,9 @@ impl RosChannels {
             write_message(writer, self.tf, s.seq, t, buf)?;
             written += 1;
         }
+        ros2::encode_parts(buf, t, self.tf_writer.parts());
+        write_message(writer, self.parts, s.seq, t, buf)?;
+        written += 1;
         Ok(written)
     }
 }

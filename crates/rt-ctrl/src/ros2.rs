@@ -79,6 +79,36 @@ pub fn wrench_schema() -> (&'static str, String) {
     )
 }
 
+/// `(schema name, schema text)` of `visualization_msgs/msg/MarkerArray` (the ROS 2 Humble
+/// definition of `Marker`).
+pub fn marker_array_schema() -> (&'static str, String) {
+    let marker = "std_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\n\
+geometry_msgs/Pose pose\ngeometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\n\
+builtin_interfaces/Duration lifetime\nbool frame_locked\ngeometry_msgs/Point[] points\n\
+std_msgs/ColorRGBA[] colors\nstring text\nstring mesh_resource\nbool mesh_use_embedded_materials\n";
+    let deps = [
+        ("visualization_msgs/Marker", marker),
+        ("std_msgs/Header", HEADER),
+        ("builtin_interfaces/Time", TIME),
+        (
+            "geometry_msgs/Pose",
+            "geometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n",
+        ),
+        ("geometry_msgs/Point", VECTOR3),
+        ("geometry_msgs/Quaternion", QUATERNION),
+        ("geometry_msgs/Vector3", VECTOR3),
+        (
+            "std_msgs/ColorRGBA",
+            "float32 r\nfloat32 g\nfloat32 b\nfloat32 a\n",
+        ),
+        ("builtin_interfaces/Duration", TIME),
+    ];
+    (
+        "visualization_msgs/msg/MarkerArray",
+        schema("visualization_msgs/Marker[] markers\n", &deps),
+    )
+}
+
 /// `(schema name, schema text)` of `std_msgs/msg/String`.
 pub fn string_schema() -> (&'static str, String) {
     ("std_msgs/msg/String", "string data\n".into())
@@ -109,6 +139,13 @@ impl<'a> Cdr<'a> {
     pub fn i32(&mut self, v: i32) {
         self.align(4);
         self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+    pub fn f32(&mut self, v: f32) {
+        self.align(4);
+        self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+    pub fn bool(&mut self, v: bool) {
+        self.buf.push(u8::from(v));
     }
     pub fn f64(&mut self, v: f64) {
         self.align(8);
@@ -163,35 +200,79 @@ impl<'a> Cdr<'a> {
 }
 
 /// A part drawn in the hand that holds it: its frame relative to the tool frame while the hand
-/// is closed, left where it was when the hand opened.
+/// is closed, left where it was when the hand opened; a cylinder along its frame's z axis
+/// from `-length` to 0.
 pub struct HeldPart {
     pub name: &'static str,
     pub tool_frame: usize,
     /// The part's frame in the tool frame.
     pub hold: Pose,
+    /// Outer radius and length [m].
+    pub radius: f64,
+    pub length: f64,
+    /// Colour (red, green, blue, alpha in 0..1).
+    pub rgba: [f32; 4],
     /// The part's world pose when its hand last opened.
     released_at: Option<Pose>,
 }
 
-/// The held parts of the project's scene: tube A in the left hand, tube B in the right, each
-/// with its axis along the tool's x axis and the tool 60 mm from its far end (the plant's
-/// nominal grasp, `pbd_sim.plant.default_hold`; the controller never sees where the parts
-/// really are, so this is where it believes them).
+/// The held parts of the project's scene: tube A (39 mm outer diameter) in the left hand, tube
+/// B (32 mm) in the right, both 200 mm long, each with its axis along the tool's x axis and the
+/// tool 60 mm from its far end (the plant's nominal scene and grasp, `pbd_sim.scene` and
+/// `pbd_sim.plant.default_hold`; the controller never sees where the parts really are, so this
+/// is where it believes them).
 pub fn scene_parts(model: &Model) -> Vec<HeldPart> {
     let hold = Pose {
         p: Vector3::new(0.14, 0.0, 0.0),
         q: Quat::from_axis_angle(&Vector3::y(), std::f64::consts::FRAC_PI_2)
             .expect("the y axis is a unit axis"),
     };
-    [("tube_a", model.arms[0].tcp), ("tube_b", model.arms[1].tcp)]
-        .into_iter()
-        .map(|(name, tool_frame)| HeldPart {
-            name,
-            tool_frame,
-            hold,
-            released_at: None,
-        })
-        .collect()
+    [
+        ("tube_a", model.arms[0].tcp, 0.0195, [0.85, 0.45, 0.15, 1.0]),
+        ("tube_b", model.arms[1].tcp, 0.016, [0.2, 0.45, 0.85, 1.0]),
+    ]
+    .into_iter()
+    .map(|(name, tool_frame, radius, rgba)| HeldPart {
+        name,
+        tool_frame,
+        hold,
+        radius,
+        length: 0.2,
+        rgba,
+        released_at: None,
+    })
+    .collect()
+}
+
+/// Encodes the `MarkerArray` that draws `parts` as cylinders locked to their frames.
+pub fn encode_parts(buf: &mut Vec<u8>, t: f64, parts: &[HeldPart]) {
+    let mut cdr = Cdr::new(buf);
+    cdr.u32(parts.len() as u32);
+    for (id, part) in parts.iter().enumerate() {
+        cdr.header(t, part.name);
+        cdr.string("parts");
+        cdr.i32(id as i32);
+        cdr.i32(3); // CYLINDER
+        cdr.i32(0); // ADD
+        for v in [0.0, 0.0, -0.5 * part.length, 0.0, 0.0, 0.0, 1.0] {
+            cdr.f64(v); // centre in the part's frame, no rotation (x, y, z, w)
+        }
+        let d = 2.0 * part.radius;
+        for v in [d, d, part.length] {
+            cdr.f64(v);
+        }
+        for c in part.rgba {
+            cdr.f32(c);
+        }
+        cdr.i32(0); // lifetime 0: until replaced
+        cdr.u32(0);
+        cdr.bool(true); // frame_locked: moves with its frame
+        cdr.u32(0); // points
+        cdr.u32(0); // colors
+        cdr.string("");
+        cdr.string("");
+        cdr.bool(false);
+    }
 }
 
 /// `a * b`: the pose `b` given in the frame at `a`.
@@ -239,9 +320,9 @@ impl TfWriter {
         })
     }
 
-    /// The URDF's root link (the parent of the tree).
-    pub fn root(&self) -> &str {
-        &self.names[0]
+    /// The parts it places.
+    pub fn parts(&self) -> &[HeldPart] {
+        &self.parts
     }
 
     /// Encodes the `TFMessage` of wire joint positions `q` at time `t`; `closed[i]` says
