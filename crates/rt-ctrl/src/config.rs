@@ -292,7 +292,7 @@ pub struct LogConfig {
     /// three records; the logger drains the ring every millisecond).
     pub capacity: usize,
     /// Rate of the standard ROS 2 topics (`/joint_states`, `/tf`, the wrist wrenches) in
-    /// simulation time [Hz], 0 (off) ..= [`ROS_RATE_MAX_HZ`] (`docs/logging.md`).
+    /// simulation time [Hz], 0 (off) ..= [`ROS_RATE_MAX_HZ`] (`docs/architecture.md`, "The log").
     pub ros_rate_hz: f64,
 }
 

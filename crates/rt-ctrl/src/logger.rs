@@ -12,8 +12,8 @@
 //! `pbd.log.read_mcap` returns them as numpy arrays. With a [`RosContext`] the log also holds
 //! the standard topics that show the robot in a 3D panel ([`crate::ros2`]): the URDF on
 //! `/robot_description`, `/joint_states`, `/tf` (every link and both parts), the parts as
-//! cylinders (`/parts`) and the wrist wrenches, plus the scenario as MCAP metadata. Time stamps are simulation time, so a
-//! lockstep run with the same inputs writes the same messages.
+//! cylinders (`/parts`) and the wrist wrenches, plus the scenario as MCAP metadata. Time
+//! stamps are simulation time, so a lockstep run with the same inputs writes the same messages.
 
 use crate::ros2::{self, Cdr, TfWriter};
 use crate::wire::{
@@ -344,7 +344,7 @@ pub mod topic {
     pub const PARTS: &str = "/parts";
 }
 
-/// What the standard ROS 2 topics need (`docs/logging.md`).
+/// What the standard ROS 2 topics need (`docs/architecture.md`, "The log").
 pub struct RosContext {
     /// The robot description (URDF text): published once on `/robot_description` and used
     /// for the link transforms on `/tf`.
@@ -366,7 +366,9 @@ struct RosChannels {
     parts: u16,
     tf_writer: TfWriter,
     period_s: f64,
+    /// Simulation time of the next messages, and of the last state seen [s].
     next_time: f64,
+    last_time: f64,
 }
 
 const EVENT_SCHEMA: &str =
@@ -593,6 +595,7 @@ fn start_ros(
         tf_writer,
         period_s: r.period_s,
         next_time: 0.0,
+        last_time: 0.0,
     })
 }
 
@@ -624,12 +627,17 @@ impl RosChannels {
         buf: &mut Vec<u8>,
         s: &PlantState,
     ) -> mcap::McapResult<u64> {
+        if !s.sim_time.is_finite() {
+            return Ok(0); // a bad state (the controller's watchdog reports it)
+        }
+        if s.sim_time < self.last_time {
+            self.next_time = s.sim_time; // the plant's clock started again
+        }
+        self.last_time = s.sim_time;
         if s.sim_time < self.next_time {
             return Ok(0);
         }
-        while self.next_time <= s.sim_time {
-            self.next_time += self.period_s;
-        }
+        self.next_time = ((s.sim_time / self.period_s).floor() + 1.0) * self.period_s;
         let t = s.sim_time;
         let mut cdr = Cdr::new(buf);
         cdr.header(t, "");
@@ -807,6 +815,47 @@ mod tests {
             }
         }
         assert_eq!((n_state, n_event), (100, 1));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// The standard topics come at their rate of simulation time, survive absurd and
+    /// non-finite clocks (no endless catch-up) and resume when the plant's clock restarts.
+    #[test]
+    fn ros_topics_follow_the_simulation_clock() {
+        let dir = std::env::temp_dir().join(format!("pbd-logger-ros-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.mcap");
+        let ros = RosContext {
+            urdf: crate::controller::DEFAULT_URDF.into(),
+            scenario: "mode = \"hold\"\n".into(),
+            period_s: 0.01,
+        };
+        let (mut sink, logger) = Logger::start(&path, 4096, Some(&ros)).unwrap();
+        // 0.1 s at 2 kHz, a clock of 1e30 s, NaN, then 0.1 s again from 0
+        let times = (0..200)
+            .map(|k| k as f64 * 5e-4)
+            .chain([1e30, f64::NAN])
+            .chain((0..200).map(|k| k as f64 * 5e-4));
+        for (k, sim_time) in times.enumerate() {
+            let st = PlantState {
+                seq: k as u64,
+                sim_time,
+                ..PlantState::default()
+            };
+            sink.log(Record::State(st));
+        }
+        logger.finish().unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let mut count = BTreeMap::<String, usize>::new();
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            *count.entry(m.unwrap().channel.topic.clone()).or_default() += 1;
+        }
+        // 10 per 0.1 s run, 1 at 1e30, none at NaN
+        assert_eq!(count[topic::TF], 21);
+        assert_eq!(count[topic::JOINT_STATES], 21);
+        assert_eq!(count[topic::PARTS], 21);
+        assert_eq!(count[topic::ROBOT_DESCRIPTION], 1);
+        assert_eq!(count[topic::STATE], 402);
         std::fs::remove_dir_all(&dir).ok();
     }
 }

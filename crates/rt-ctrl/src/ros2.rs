@@ -1,6 +1,7 @@
-//! The standard ROS 2 messages of the log's `ros2` profile (`docs/logging.md`), so that
-//! Foxglove and ROS 2 tools show the robot in 3D: `sensor_msgs/msg/JointState` with joint names,
-//! `tf2_msgs/msg/TFMessage` for every link and both parts, `geometry_msgs/msg/WrenchStamped`
+//! The standard ROS 2 messages of the log's `ros2` profile (`docs/architecture.md`, "The
+//! log"), so that Foxglove and ROS 2 tools show the robot in 3D: `sensor_msgs/msg/JointState`
+//! with joint names, `tf2_msgs/msg/TFMessage` for every link and both parts,
+//! `visualization_msgs/msg/MarkerArray` drawing the parts, `geometry_msgs/msg/WrenchStamped`
 //! per wrist and the URDF as `std_msgs/msg/String`. Each message is encoded as little-endian
 //! CDR (XCDR1, what ROS 2's default middleware writes) with its `ros2msg` schema text, the
 //! dependent definitions appended as rosbag2 does.
@@ -295,6 +296,8 @@ pub struct TfWriter {
     /// Model dof of each wire joint.
     dof_of_wire: Vec<usize>,
     names: Vec<String>,
+    /// The link fixed to the world (the tree's root).
+    root: usize,
     parts: Vec<HeldPart>,
 }
 
@@ -310,7 +313,9 @@ impl TfWriter {
             })
             .collect::<Result<Vec<_>, _>>()?;
         let parts = scene_parts(&model);
+        let root = model.links.iter().position(|l| l.parent.is_none()).unwrap_or(0);
         Ok(TfWriter {
+            root,
             data: Data::new(&model),
             q: vec![0.0; model.nv()],
             names: model.frame_names(),
@@ -357,7 +362,7 @@ impl TfWriter {
             } else {
                 *part.released_at.get_or_insert(in_hand)
             };
-            cdr.transform(t, &self.names[0], part.name, &pose);
+            cdr.transform(t, &self.names[self.root], part.name, &pose);
         }
         true
     }
