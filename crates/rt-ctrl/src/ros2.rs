@@ -313,7 +313,11 @@ impl TfWriter {
             })
             .collect::<Result<Vec<_>, _>>()?;
         let parts = scene_parts(&model);
-        let root = model.links.iter().position(|l| l.parent.is_none()).unwrap_or(0);
+        let root = model
+            .links
+            .iter()
+            .position(|l| l.parent.is_none())
+            .unwrap_or(0);
         Ok(TfWriter {
             root,
             data: Data::new(&model),
