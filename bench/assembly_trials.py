@@ -9,6 +9,10 @@ refined, K = kappa, W_a = I), ``adaptive`` (c: refined, K = max(kappa - Sigma(x)
 
     python bench/assembly_trials.py [--trials 100] [--first-seed 0] [--variants lfo,fixed,...]
         [--workers 2] [--ray [ADDRESS]] [--ranges ranges.json] [--skill-dir out/trials]
+        [--play '{"force_gain": [0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0]}']
+
+``--play`` adds ``[play]`` settings (JSON) on top of every variant's own, to try a setting on
+the same seeds.
 
 Writes ``out/assembly_trials.{csv,json,png}`` and ends with one line
 ``success_rate=<c> lfo_success_rate=<a> fixed_success_rate=<b> nominal_speed_success_rate=<d>
@@ -20,6 +24,7 @@ trials_per_min=<>``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import pathlib
 import subprocess
@@ -59,13 +64,19 @@ def main(argv=None) -> int:
     ap.add_argument("--binary", default=str(ROOT / "target/release/pbd-ctrl"))
     ap.add_argument("--skill-dir", default=str(ROOT / "out/trials"), help="where the two skills are made/kept")
     ap.add_argument("--out", default=str(ROOT / "out"))
+    ap.add_argument("--play", type=json.loads, default={},
+                    help="[play] settings as JSON, added to every variant's (e.g. '{\"floor\": 200}')")
     a = ap.parse_args(argv)
+    if not isinstance(a.play, dict):
+        ap.error("--play must be a JSON object")
     variants = [v for v in a.variants.split(",") if v]
     unknown = [v for v in variants if v not in trials.VARIANTS]
     if unknown or not variants:
         ap.error(f"unknown variants {unknown}; known: {', '.join(trials.VARIANTS)}")
     if not 1 <= a.trials <= 10000 or a.first_seed < 0:
         ap.error("--trials must be in 1..10000 and --first-seed >= 0")
+    for v in variants:
+        trials.VARIANTS[v] = dataclasses.replace(trials.VARIANTS[v], play={**trials.VARIANTS[v].play, **a.play})
     sk = skills(a.binary, pathlib.Path(a.skill_dir))
     seeds = range(a.first_seed, a.first_seed + a.trials)
     job_list = trials.jobs(variants, seeds)

@@ -112,6 +112,18 @@ pub struct Refinement {
     pub cycles: u32,
 }
 
+impl Refinement {
+    /// Each profile's name and whether the skill has it (`nu`, `force`, `stiffness`, `w_a`).
+    pub fn profiles(&self) -> [(&'static str, bool); 4] {
+        [
+            ("nu", self.nu.is_some()),
+            ("force", self.force.is_some()),
+            ("stiffness", self.stiffness.is_some()),
+            ("w_a", self.w_a.is_some()),
+        ]
+    }
+}
+
 /// One demonstration that went into the skill.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

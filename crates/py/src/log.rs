@@ -249,8 +249,9 @@ impl Channel {
 
 /// Reads every channel of an MCAP file: `{topic: {field: array, "log_time": seconds}}`
 /// (the standard ROS 2 channels `/tf`, `/joint_states`, the wrenches, `/parts` and
-/// `/robot_description` are skipped: open those with ROS 2 tools or Foxglove). With `allow_truncated`, a file cut short (a crashed writer) yields the messages before
-/// the cut instead of an error.
+/// `/robot_description` are skipped: open those with ROS 2 tools or Foxglove). With
+/// `allow_truncated`, a file cut short (a crashed writer) yields the messages before the cut
+/// instead of an error.
 #[pyfunction]
 #[pyo3(signature = (path, allow_truncated=false))]
 fn read_mcap<'py>(

@@ -96,8 +96,7 @@ impl PySkill {
     /// Whether refinement added anything (a speed, force, stiffness or `W_a` profile).
     #[getter]
     fn is_refined(&self) -> bool {
-        let r = &self.0.refinement;
-        r.nu.is_some() || r.force.is_some() || r.stiffness.is_some() || r.w_a.is_some()
+        self.0.refinement.profiles().iter().any(|&(_, has)| has)
     }
     /// The demonstrations' spread around the nominal per phase: `phase (M,)`, `time (M,)`
     /// [s], `p_a, p_r (M, 3)` standard deviations [m], `q_a, q_r (M,)` RMS angles [rad],
@@ -125,16 +124,12 @@ impl PySkill {
     }
     fn __repr__(&self) -> String {
         let r = &self.0.refinement;
-        let profiles: Vec<&str> = [
-            ("nu", r.nu.is_some()),
-            ("force", r.force.is_some()),
-            ("stiffness", r.stiffness.is_some()),
-            ("w_a", r.w_a.is_some()),
-        ]
-        .iter()
-        .filter(|(_, has)| *has)
-        .map(|(name, _)| *name)
-        .collect();
+        let profiles: Vec<&str> = r
+            .profiles()
+            .into_iter()
+            .filter(|&(_, has)| has)
+            .map(|(name, _)| name)
+            .collect();
         format!(
             "Skill(tau={:.3} s, segments={:?}, robot={:?}, refinement: cycles={}, profiles={profiles:?})",
             self.0.dmp.tau(),

@@ -864,6 +864,17 @@ impl Config {
         Ok(c)
     }
 
+    /// The robot description's URDF text: the file `urdf`, or the embedded default when it
+    /// is empty. The error names the file.
+    pub fn robot_description(&self) -> Result<std::borrow::Cow<'static, str>, String> {
+        if self.urdf.is_empty() {
+            return Ok(pbd_learn::embedded::DEFAULT_URDF.into());
+        }
+        read_input(Path::new(&self.urdf))
+            .map(Into::into)
+            .map_err(|e| format!("{}: {e}", self.urdf))
+    }
+
     /// Reads and validates a file.
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
         let text = read_input(path).map_err(|e| ConfigError::Read {

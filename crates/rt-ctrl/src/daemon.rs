@@ -575,13 +575,8 @@ fn ros_context(cfg: &Config) -> Result<Option<RosContext>, String> {
     if cfg.log.ros_rate_hz <= 0.0 {
         return Ok(None);
     }
-    let urdf = if cfg.urdf.is_empty() {
-        crate::controller::DEFAULT_URDF.to_string()
-    } else {
-        crate::config::read_input(Path::new(&cfg.urdf)).map_err(|e| format!("{}: {e}", cfg.urdf))?
-    };
     Ok(Some(RosContext {
-        urdf,
+        urdf: cfg.robot_description()?.into_owned(),
         scenario: cfg.source.clone(),
         period_s: 1.0 / cfg.log.ros_rate_hz,
     }))

@@ -351,7 +351,7 @@ pub struct RosContext {
     pub urdf: String,
     /// The scenario (TOML text), stored as MCAP metadata `scenario`.
     pub scenario: String,
-    /// Period of `/joint_states`, `/tf` and the wrenches in simulation time [s].
+    /// Period of `/joint_states`, `/tf`, `/parts` and the wrenches in simulation time [s].
     pub period_s: f64,
 }
 
@@ -373,7 +373,6 @@ struct RosChannels {
 
 const EVENT_SCHEMA: &str =
     "uint64 seq\nfloat64 sim_time\nuint64 kind\nfloat64 value\nstring text\n";
-const CDR_LE: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
 
 /// Why the log could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -606,7 +605,7 @@ fn write_message(
     sim_time: f64,
     data: &[u8],
 ) -> mcap::McapResult<()> {
-    let nanos = (sim_time.max(0.0) * 1e9).round() as u64;
+    let nanos = ros2::sim_nanos(sim_time);
     writer.write_to_known_channel(
         &mcap::records::MessageHeader {
             channel_id,
@@ -685,8 +684,6 @@ fn drain(
         let mut drained_any = false;
         while let Some(record) = consumer.pop() {
             drained_any = true;
-            buf.clear();
-            buf.extend_from_slice(&CDR_LE);
             let (channel_id, seq, sim_time) = match &record {
                 Record::State(s) => (ch.state, s.seq, s.sim_time),
                 Record::Command(c, t) => (ch.command, c.seq, *t),
@@ -694,24 +691,18 @@ fn drain(
                 Record::LoopStats(l) => (ch.loop_stats, l.seq, l.sim_time),
                 Record::Event(e) => (ch.events, e.seq, e.sim_time),
             };
+            let mut cdr = Cdr::new(&mut buf);
             match &record {
-                Record::State(s) => buf.extend_from_slice(raw_bytes(s)),
-                Record::Command(c, _) => buf.extend_from_slice(raw_bytes(c)),
-                Record::Reference(r) => buf.extend_from_slice(raw_bytes(r)),
-                Record::LoopStats(l) => buf.extend_from_slice(raw_bytes(l)),
+                Record::State(s) => cdr.dense(raw_bytes(s)),
+                Record::Command(c, _) => cdr.dense(raw_bytes(c)),
+                Record::Reference(r) => cdr.dense(raw_bytes(r)),
+                Record::LoopStats(l) => cdr.dense(raw_bytes(l)),
                 Record::Event(e) => {
-                    for v in [
-                        e.seq.to_le_bytes(),
-                        e.sim_time.to_le_bytes(),
-                        (e.kind as u64).to_le_bytes(),
-                        e.value.to_le_bytes(),
-                    ] {
-                        buf.extend_from_slice(&v);
-                    }
-                    let text = e.kind.describe().as_bytes();
-                    buf.extend_from_slice(&(text.len() as u32 + 1).to_le_bytes());
-                    buf.extend_from_slice(text);
-                    buf.push(0);
+                    cdr.u64(e.seq);
+                    cdr.f64(e.sim_time);
+                    cdr.u64(e.kind as u64);
+                    cdr.f64(e.value);
+                    cdr.string(e.kind.describe());
                 }
             }
             write_message(&mut writer, channel_id, seq, sim_time, &buf).map_err(io)?;

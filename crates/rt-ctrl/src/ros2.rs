@@ -115,6 +115,14 @@ pub fn string_schema() -> (&'static str, String) {
     ("std_msgs/msg/String", "string data\n".into())
 }
 
+/// The CDR encapsulation header: plain CDR, little-endian.
+const CDR_LE: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
+
+/// Simulation time `t` [s] as the nanoseconds of MCAP log times and ROS stamps (negative: 0).
+pub fn sim_nanos(t: f64) -> u64 {
+    (t.max(0.0) * 1e9).round() as u64
+}
+
 /// A little-endian CDR message being written: the 4-byte encapsulation header, then fields
 /// aligned to their size counted from the end of the header.
 pub struct Cdr<'a> {
@@ -125,8 +133,18 @@ impl<'a> Cdr<'a> {
     /// Clears `buf` and writes the encapsulation header (CDR, little-endian).
     pub fn new(buf: &'a mut Vec<u8>) -> Self {
         buf.clear();
-        buf.extend_from_slice(&[0x00, 0x01, 0x00, 0x00]);
+        buf.extend_from_slice(&CDR_LE);
         Cdr { buf }
+    }
+    /// The bytes of a dense record of 8-byte fields, written as they are (its fields are
+    /// aligned: it starts right after the header).
+    pub fn dense(&mut self, bytes: &[u8]) {
+        debug_assert_eq!(self.buf.len(), CDR_LE.len(), "a dense record comes first");
+        self.buf.extend_from_slice(bytes);
+    }
+    pub fn u64(&mut self, v: u64) {
+        self.align(8);
+        self.buf.extend_from_slice(&v.to_le_bytes());
     }
     fn align(&mut self, n: usize) {
         while !(self.buf.len() - 4).is_multiple_of(n) {
@@ -172,7 +190,7 @@ impl<'a> Cdr<'a> {
     }
     /// `std_msgs/Header` at simulation time `t` [s].
     pub fn header(&mut self, t: f64, frame_id: &str) {
-        let ns = (t.max(0.0) * 1e9).round() as u64;
+        let ns = sim_nanos(t);
         self.i32((ns / 1_000_000_000) as i32);
         self.u32((ns % 1_000_000_000) as u32);
         self.string(frame_id);

@@ -283,15 +283,10 @@ pub struct Controller {
 impl Controller {
     /// Builds the model (from `cfg.urdf` or [`DEFAULT_URDF`]), every player and buffer.
     pub fn new(cfg: &Config) -> Result<Controller, ControllerError> {
-        let urdf_text;
-        let text = if cfg.urdf.is_empty() {
-            DEFAULT_URDF
-        } else {
-            urdf_text = crate::config::read_input(std::path::Path::new(&cfg.urdf))
-                .map_err(|e| pbd_dualarm::DualArmError::Parse(format!("{}: {e}", cfg.urdf)))?;
-            &urdf_text
-        };
-        let model = Model::from_urdf_str(text, "left_tcp", "right_tcp")?
+        let text = cfg
+            .robot_description()
+            .map_err(pbd_dualarm::DualArmError::Parse)?;
+        let model = Model::from_urdf_str(&text, "left_tcp", "right_tcp")?
             .with_armature(cfg.gains.armature)?;
         let mut perm = [0usize; N_JOINTS];
         let mut effort = [0.0; N_JOINTS];
