@@ -402,6 +402,26 @@ def test_a_plant_that_exits_at_once_is_noticed_at_once(pbd_ctrl, prefix, tmp_pat
     assert took < 5.0, f"noticed after {took:.1f} s (start-up timeout 60 s)"
 
 
+# a plant that stops early (half its ticks, as --stop-after-release does), closes its ports and
+# takes 0.5 s (1000 ticks, five times the watchdog's silence) before it exits
+LINGERING_PLANT = (
+    "import sys, time; import pbd_sim.__main__ as m; run = m.run_lockstep; "
+    "m.run_lockstep = lambda plant, ep, ticks, **kw: run(plant, ep, ticks // 2, **kw); "
+    "rc = m.main(sys.argv[1:]); time.sleep(0.5); sys.exit(rc)"
+)
+
+
+def test_a_plant_that_ends_early_ends_the_run_without_a_fault(pbd_ctrl, prefix, tmp_path):
+    """The silence after a plant's last state, once it has closed its ports, is the end of the
+    run (plant-finished), not a watchdog fault, however long the plant then takes to exit."""
+    cfg = tmp_path / "early.toml"
+    cfg.write_text(f'mode = "hold"\n[plant]\ncommand = ["{PY}", "-c", "{LINGERING_PLANT}"]\nprefix = "{prefix}"\n')
+    log = tmp_path / "early.mcap"
+    p, s = run_ctrl(pbd_ctrl, ["--config", str(cfg), "--duration", "1", "--log", str(log)])
+    assert s["ended_by"] == "plant-finished" and s["faults"] == 0 and s["ticks"] == 1000, (s, p.stderr)
+    assert not [e for e in events(pbd_log.read_mcap(str(log))) if e[0] == EV["timeout"]]
+
+
 def test_dmp_reference_tracking(pbd_ctrl, prefix, tmp_path):
     """Mode `dmp`: a BimanualDmp (fitted here to a relative motion from the start pose: B
     20 mm towards A) played through the bi-manual impedance law; the TCPs follow it."""

@@ -368,7 +368,8 @@ struct SilenceMonitor {
 /// The loop's side of a wait without a state.
 struct Waiting<'a> {
     ticks: u64,
-    /// The spawned plant has simulated its duration: its exit is the end of the run.
+    /// The spawned plant has simulated its duration or closed its state port: its exit is the
+    /// end of the run.
     end_expected: bool,
     status: &'a mut LoopStatus,
     commands: &'a mut dyn Commands,
@@ -428,11 +429,12 @@ impl SilenceMonitor {
             return (since.elapsed() >= self.startup).then_some(EndReason::StartupTimeout);
         }
         if let Some(c) = child {
-            if w.end_expected {
-                if c.wait_exit(Duration::from_secs(20)).is_some() {
-                    return Some(EndReason::PlantFinished);
-                }
-            } else if let Some(s) = c.try_exit() {
+            let exited = if w.end_expected {
+                c.wait_exit(Duration::from_secs(20))
+            } else {
+                c.try_exit()
+            };
+            if let Some(s) = exited {
                 if s.success() {
                     return Some(EndReason::PlantFinished);
                 }
@@ -636,7 +638,10 @@ pub fn run_loop(
         match plant.recv_state(&mut st, silence.wait(ticks, paced)) {
             Ok(true) => {}
             Ok(false) => {
-                let end_expected = child.is_some() && last_sim >= end_sim;
+                // a spawned plant ends its run when it has simulated its duration, or earlier
+                // when it closes its state port (its own stop condition, e.g. after release)
+                let end_expected =
+                    child.is_some() && (last_sim >= end_sim || (ticks > 0 && !plant.connected()));
                 let waiting = Waiting {
                     ticks,
                     end_expected,

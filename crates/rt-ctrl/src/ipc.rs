@@ -263,6 +263,11 @@ impl<In: WireMessage, Out: WireMessage> Endpoint<In, Out> {
 
     /// The peer's ports exist: a subscriber for what we send, a publisher of what we receive,
     /// and a listener on our notifications.
+    /// Whether the peer's publisher on the inbound service exists.
+    fn peer_publishing(&self) -> bool {
+        self.in_service.dynamic_config().number_of_publishers() >= 1
+    }
+
     fn peer_present(&self) -> bool {
         self.out_service.dynamic_config().number_of_subscribers() >= 1
             && self.in_service.dynamic_config().number_of_publishers() >= 1
@@ -378,6 +383,10 @@ impl Plant for IceoryxPlant {
 
     fn send_command(&mut self, cmd: &PlantCommand) -> Result<(), PlantError> {
         self.ep.send(cmd)
+    }
+
+    fn connected(&self) -> bool {
+        self.ep.peer_publishing()
     }
 }
 

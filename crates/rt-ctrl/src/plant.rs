@@ -54,4 +54,12 @@ pub trait Plant {
 
     /// Sends the command for the state last received (`cmd.seq` must be that state's `seq`).
     fn send_command(&mut self, cmd: &PlantCommand) -> Result<(), PlantError>;
+
+    /// Whether the plant still publishes states. `false` once it has closed its state port:
+    /// a plant that ends its run early (e.g. `--stop-after-release`) closes its ports before
+    /// it exits, so its silence from then on is the end of the run, not a fault. A plant that
+    /// dies keeps its port until the next dead-node cleanup: that silence stays a fault.
+    fn connected(&self) -> bool {
+        true
+    }
 }
