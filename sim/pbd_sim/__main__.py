@@ -6,6 +6,8 @@
                       [--fixture-stiffness 2000|20000|none] [--fixture-trace]
                       [--randomise SEED [--randomise-ranges ranges.json]] [--stop-after-release S]
                       [--record out/run.mp4 [--record-fps 30] [--record-size 640x480] [--record-camera NAME]]
+                      [--urdf robot.urdf [--tool-frames LEFT RIGHT] [--ft-frames LEFT RIGHT]]
+                      [--scene assembly|bare] [--q0 '[0.1, ...]']
 
 Start the controller first or after (the plant waits ``--connect-timeout`` seconds for its
 ports), e.g. ``target/release/pbd-ctrl echo-hold --prefix pbd/run1``. The operator profile is
@@ -29,6 +31,15 @@ offsets, pedestal position, friction, clearance; ``docs/randomisation.md``), wit
 ranges or those of ``--randomise-ranges`` (JSON, the keys of :class:`pbd_sim.randomise.Ranges`).
 The controller is not told. ``--stop-after-release S`` ends the run S seconds after both
 hands have let go of their parts (a trial; ``released_at`` in the summary).
+
+``--urdf`` runs another dual-arm robot (default ``models/bimanual_lwr4.urdf``): the wire carries
+its revolute/continuous/prismatic joints in document order (:func:`pbd_sim.wire.urdf_joint_names`),
+``--tool-frames`` and ``--ft-frames`` name its TCP and wrist F/T sensor links (default
+``left_tcp right_tcp`` and ``left_ft_sensor right_ft_sensor``), ``--q0`` (a JSON list in that
+order) its start posture (default: the LWR's home, or the midpoints of the joint limits for
+another robot). ``--scene bare`` runs the robot alone on a floor: no table, parts or fixture;
+gripper commands are ignored, and the part ground truth (``insertion``, ``seat``, ``latched``,
+``peak_force``, ``peak_force_time``, ``latched_at``) is ``null`` in the summary.
 
 Prints one JSON line: lockstep statistics (ticks/s, round-trip p50/p99) and the ground truth
 (insertion, seat, peak contact forces, limit violations), the randomised scene (``scene``: the
@@ -57,9 +68,10 @@ import numpy as np  # noqa: E402
 from .ground_truth import ContactMonitor  # noqa: E402
 from .ipc import PlantEndpoint, run_lockstep  # noqa: E402
 from .operator import TeachingOperator  # noqa: E402
-from .plant import OperatorProfile, Plant, PlantConfig, SequenceError  # noqa: E402
+from .plant import DEFAULT_URDF, SCENES, OperatorProfile, Plant, PlantConfig, SequenceError  # noqa: E402
 from .randomise import Ranges, sample  # noqa: E402
 from .scene import FIXTURE_STIFFNESS_SOFT, PEDESTAL, TUBE_A, TUBE_B  # noqa: E402
+from .wire import urdf_joint_names  # noqa: E402
 
 
 class ReleaseStop:
@@ -189,6 +201,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--record-fps", type=float, default=30.0, help=f"frames per simulated second (1..{video.MAX_FPS:g})")
     ap.add_argument("--record-size", default="640x480", help="WIDTHxHEIGHT, even numbers (default 640x480)")
     ap.add_argument("--record-camera", metavar="NAME", help="a camera of the model (default: the front view)")
+    ap.add_argument("--urdf", default=DEFAULT_URDF, metavar="PATH", help="the robot (default: the LWR assembly robot)")
+    ap.add_argument("--tool-frames", nargs=2, metavar=("LEFT", "RIGHT"), default=("left_tcp", "right_tcp"),
+                    help="TCP links of the robot's arms (default: left_tcp right_tcp)")
+    ap.add_argument("--ft-frames", nargs=2, metavar=("LEFT", "RIGHT"), default=("left_ft_sensor", "right_ft_sensor"),
+                    help="wrist F/T sensor links (default: left_ft_sensor right_ft_sensor)")
+    ap.add_argument("--scene", choices=SCENES, default="assembly",
+                    help="assembly: table, pedestal, tubes, fixture; bare: the robot alone on a floor")
+    ap.add_argument("--q0", metavar="JSON", help="start posture, a JSON list in wire order (URDF joint order)")
     a = ap.parse_args(argv)
     if a.viewer and not video.has_display():
         ap.error("--viewer needs a display (DISPLAY is not set); --record out/run.mp4 renders offscreen")
@@ -210,6 +230,29 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--stop-after-release must be in [0, 60] s")
     if a.randomise_ranges and a.randomise is None:
         ap.error("--randomise-ranges needs --randomise")
+    try:
+        names = urdf_joint_names(a.urdf)
+    except ValueError as e:
+        ap.error(f"--urdf: {e}")
+    for opt, frames in (("--tool-frames", a.tool_frames), ("--ft-frames", a.ft_frames)):
+        if len(set(frames)) != 2 or not all(f.strip() for f in frames):
+            ap.error(f"{opt} {' '.join(frames)}: two different link names")
+    q0 = None
+    if a.q0 is not None:
+        try:
+            q0 = json.loads(a.q0)
+        except json.JSONDecodeError as e:
+            ap.error(f"--q0: not JSON ({e})")
+        if (not isinstance(q0, list) or len(q0) != len(names)
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) for v in q0)):
+            ap.error(f"--q0: must be a list of {len(names)} finite numbers (the joints of {a.urdf}), got {a.q0}")
+    bare = a.scene == "bare"
+    if bare:
+        for opt, given in (("--teach-plan", a.teach_plan), ("--randomise", a.randomise is not None),
+                           ("--stop-after-release", a.stop_after_release is not None),
+                           ("--fixture-trace", a.fixture_trace)):
+            if given:
+                ap.error(f"{opt} needs the parts: --scene assembly")
     draw = None
     if a.randomise is not None:
         try:
@@ -231,10 +274,16 @@ def main(argv: list[str] | None = None) -> int:
             teacher = operator = TeachingOperator.from_files(a.truth_path, a.teach_plan)
         except ValueError as e:
             ap.error(str(e))
-    cfg = PlantConfig(grasped=(False, False) if a.no_grasp else (True, True), fixture_stiffness=a.fixture_stiffness)
+    cfg = PlantConfig(urdf=a.urdf, scene_kind=a.scene, tool_frames=tuple(a.tool_frames), ft_frames=tuple(a.ft_frames),
+                      q0=q0, grasped=(False, False) if a.no_grasp else (True, True),
+                      fixture_stiffness=a.fixture_stiffness)
     if draw is not None:
         cfg = draw.apply(cfg)
-    plant = Plant(cfg, operator=operator)
+    try:
+        plant = Plant(cfg, operator=operator)
+    except ValueError as e:
+        ap.error(f"--urdf {a.urdf} (--tool-frames {' '.join(a.tool_frames)}, --ft-frames "
+                 f"{' '.join(a.ft_frames)}): {e}")
     if a.timestep is not None:
         if not 1e-4 <= a.timestep <= 2e-3:
             ap.error(f"--timestep {a.timestep}: must be in [1e-4, 2e-3] s")
@@ -288,12 +337,14 @@ def main(argv: list[str] | None = None) -> int:
         "error": error,
         "ticks_done": plant.seq,
         "sim_time": round(plant.time, 6),
-        "insertion": {"depth_ratio": round(ins.depth_ratio, 4), "misalignment_deg": round(ins.misalignment_deg, 3),
-                      "success": ins.success},
-        "latched": plant.latched,
+        "insertion": None if ins is None else {
+            "depth_ratio": round(ins.depth_ratio, 4), "misalignment_deg": round(ins.misalignment_deg, 3),
+            "success": ins.success},
+        "latched": plant.latched if plant.has_parts else None,
         "released_at": None if release is None else release.released_at,
-        "seat": {"height_error": round(seat.height_error, 5), "lateral_error": round(seat.lateral_error, 5),
-                 "success": seat.success},
+        "seat": None if seat is None else {
+            "height_error": round(seat.height_error, 5), "lateral_error": round(seat.lateral_error, 5),
+            "success": seat.success},
         "peak_contact_force": {"/".join(k): round(v, 2) for k, v in plant.contacts.peak.items()},
         "limits": {"joint_violations": plant.limits.joint_violations,
                    "torque_violations": plant.limits.torque_violations,
@@ -302,8 +353,8 @@ def main(argv: list[str] | None = None) -> int:
                    "max_torque_ratio": round(plant.limits.max_torque_ratio, 4)},
         "final_q": np.round(plant.q(), 5).tolist(),
         "scene": None if draw is None else draw.as_dict(),
-        "peak_force": peak_forces(plant.contacts, plant.peak_at_latch),
-        "peak_force_time": peak_force_times(plant.contacts, plant.peak_time_at_latch),
+        "peak_force": peak_forces(plant.contacts, plant.peak_at_latch) if plant.has_parts else None,
+        "peak_force_time": peak_force_times(plant.contacts, plant.peak_time_at_latch) if plant.has_parts else None,
         "latched_at": plant.latched_at,
     }
     fx = plant.fixture()

@@ -1,16 +1,23 @@
-"""The MuJoCo plant: the robot of ``models/bimanual_lwr4.urdf`` in the assembly scene.
+"""The MuJoCo plant: a dual-arm robot from its URDF (default ``models/bimanual_lwr4.urdf``) in
+the assembly scene, or alone on a floor (``PlantConfig.scene_kind = "bare"``).
 
 Model (built with ``mujoco.MjSpec`` from the URDF, the single source of truth of the robot):
 
+* the joints on the wire are the URDF's revolute, continuous and prismatic ones in document
+  order (:func:`pbd_sim.wire.urdf_joint_names`; the LWR's: torso, left 1..7, right 1..7);
 * one torque motor per joint (``<joint>_motor``, gear 1, ``ctrlrange`` = the URDF effort limit);
   small joint armature/damping from :class:`PlantConfig` (the URDF carries none);
-* a site at each wrist F/T sensor frame (``left_ft_sensor`` / ``right_ft_sensor`` bodies) with a
-  MuJoCo ``force`` and ``torque`` sensor: the interaction wrench between link 7 and the sensor's
-  subtree (tool, TCP, held part), expressed in the sensor frame. MuJoCo's sensor gives the force
-  that link 7 exerts on the tool side; the plant reports its negative, i.e. the wrench the tool
-  side exerts on the arm, as a real wrist sensor reads it (a hanging load of mass m reads
-  ``m g`` downwards);
+* a site at each wrist F/T sensor frame (``PlantConfig.ft_frames``, default ``left_ft_sensor`` /
+  ``right_ft_sensor``) with a MuJoCo ``force`` and ``torque`` sensor: the interaction wrench
+  between the last arm link (the sensor frame's parent) and the sensor's subtree (tool, TCP,
+  held part), expressed in the sensor frame. MuJoCo's sensor gives the force that the link
+  exerts on the tool side; the plant reports its negative, i.e. the wrench the tool side exerts
+  on the arm, as a real wrist sensor reads it (a hanging load of mass m reads ``m g`` downwards);
+* the TCPs are the links ``PlantConfig.tool_frames`` (default ``left_tcp`` / ``right_tcp``);
 * the scene of :mod:`pbd_sim.scene` (table, pedestal with peg, tube A and tube B as free bodies);
+  the bare scene has only the floor: no parts, no grasp welds, no latch, no fixture; the
+  grippers' commands are checked and ignored (``gripper_state`` stays open) and the part ground
+  truth (:meth:`Plant.insertion`, :meth:`Plant.seat`) is ``None``;
   the URDF has no ``<collision>`` elements, so its primitive link geoms are made to collide with
   the scene (never with the robot itself) when ``PlantConfig.robot_collisions`` (default);
 * grasp welds ``grasp_left`` (left_tcp - tube A) and ``grasp_right`` (right_tcp - tube B),
@@ -22,9 +29,10 @@ Model (built with ``mujoco.MjSpec`` from the URDF, the single source of truth of
   home (>= ``latch_depth_ratio`` = 97 % of the depth, within 2 deg): the joined vacuum-cleaner
   tube then holds together when the hands release it.
 
-Operator input: external wrenches at the wrists, applied to ``left_link_7`` / ``right_link_7``
-(above the F/T sensor, like the paper's operator pushing the wrist), from a scripted
-:class:`OperatorProfile`; with ``--viewer`` the MuJoCo viewer's mouse perturbations act too.
+Operator input: external wrenches at the wrists, applied to the F/T frames' parent links
+(``left_link_7`` / ``right_link_7`` on the LWR: above the F/T sensor, like the paper's operator
+pushing the wrist), from a scripted :class:`OperatorProfile`; with ``--viewer`` the MuJoCo
+viewer's mouse perturbations act too.
 
 Lockstep protocol (one tick k, timestep 0.5 ms), see :meth:`Plant.lockstep_tick`:
 
@@ -63,7 +71,16 @@ from . import ground_truth as gt
 from . import scene
 from .quaternion import from_axis_angle
 from .scene import FIXTURE, FIXTURE_JOINT, FIXTURE_STIFFNESS_SOFT, TUBE_A, TUBE_B, FixtureParams, SceneParams
-from .wire import GRIPPER_CLOSED, GRIPPER_OPEN, JOINT_NAMES, LAYOUT_VERSION, N_JOINTS, PlantCommand, PlantState
+from .wire import (
+    GRIPPER_CLOSED,
+    GRIPPER_OPEN,
+    LAYOUT_VERSION,
+    LWR_JOINT_NAMES,
+    PlantCommand,
+    PlantState,
+    joint_names_hash,
+    urdf_joint_names,
+)
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -91,9 +108,14 @@ def _default_urdf() -> str:
 DEFAULT_URDF = _default_urdf()
 
 ARMS = ("left", "right")
-_HEADER = struct.Struct("=4Qd")  #: PlantState.seq .. sim_time (see wire.py)
-assert (PlantState.seq.offset, PlantState.gripper_state.offset, PlantState.sim_time.offset, PlantState.q.offset) == (
-    0, 16, 32, _HEADER.size), "PlantState header layout changed: update _HEADER"
+SCENES = ("assembly", "bare")
+_HEADER = struct.Struct("=6Qd")  #: PlantState.seq .. sim_time (see wire.py)
+assert (PlantState.seq.offset, PlantState.n_joints.offset, PlantState.joint_names_hash.offset,
+        PlantState.gripper_state.offset, PlantState.sim_time.offset, PlantState.q.offset) == (
+    0, 16, 24, 32, 48, _HEADER.size), "PlantState header layout changed: update _HEADER"
+_CMD_HEADER = 6  #: PlantCommand.seq .. gripper_cmd[1], u64 (see wire.py)
+assert (PlantCommand.n_joints.offset, PlantCommand.mode.offset, PlantCommand.gripper_cmd.offset,
+        PlantCommand.tau.offset) == (16, 24, 32, 8 * _CMD_HEADER), "PlantCommand header layout changed"
 PART_OF_ARM = {"left": TUBE_A, "right": TUBE_B}
 
 
@@ -107,7 +129,7 @@ class SequenceError(RuntimeError):
 
 
 class CommandError(ValueError):
-    """A malformed command (NaN torque, bad gripper value, wrong layout version)."""
+    """A malformed command (NaN torque, bad gripper value, wrong layout version or joint count)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -141,14 +163,28 @@ DEFAULT_Q0 = (
 
 @dataclasses.dataclass
 class PlantConfig:
+    #: the robot. What a description needs to run here: links' geometry as primitives (box,
+    #: cylinder, sphere) or no geometry at all (MuJoCo loads mesh files otherwise, relative to
+    #: the URDF, and fails without them); an effort limit on every revolute/continuous/
+    #: prismatic joint (the motors' range), a velocity limit on each (the monitor's); the tool
+    #: and F/T frames as links (fixed joints) and the element
+    #: ``<mujoco><compiler discardvisual="false" fusestatic="false"/></mujoco>`` so that MuJoCo
+    #: keeps those frames as bodies and keeps the visual geoms (the collision geometry here)
     urdf: str = DEFAULT_URDF
     scene: SceneParams = dataclasses.field(default_factory=SceneParams)
+    #: ``"assembly"``: table, pedestal, tubes, fixture; ``"bare"``: the robot alone on a floor
+    scene_kind: str = "assembly"
+    tool_frames: tuple[str, str] = ("left_tcp", "right_tcp")  #: TCP links (left, right arm)
+    ft_frames: tuple[str, str] = ("left_ft_sensor", "right_ft_sensor")  #: wrist F/T sensor links
     #: joint armature [kg m^2]: reflected rotor inertia (the URDF has none). Needed: with 0 the
     #: wrist joint (link 7 alone: ~2e-4 kg m^2) makes any 2 kHz joint damping above ~0.8 N m s/rad
     #: explicitly unstable. A model-based controller should add it to its inertia matrix.
     armature: float = 0.01
     damping: float = 0.0  #: joint viscous damping [N m s/rad]
-    q0: Sequence[float] = DEFAULT_Q0
+    #: initial joint configuration in wire order; ``None``: :data:`DEFAULT_Q0` on the LWR (a
+    #: robot with its joint names), otherwise every joint at the midpoint of its limits (0 for
+    #: an unlimited joint), see :attr:`Plant.q0`
+    q0: Sequence[float] | None = None
     grasped: tuple[bool, bool] = (True, True)  #: parts start in the hands (welds active)
     grasp_radius: float = 0.03
     weld_solref: tuple[float, float] = (0.002, 1.0)
@@ -224,28 +260,43 @@ class FixtureState:
         return {k: round(v, 6) for k, v in dataclasses.asdict(self).items()}
 
 
-def urdf_velocity_limits(path: str) -> np.ndarray:
-    """Joint velocity limits [rad/s] in :data:`JOINT_NAMES` order (MuJoCo does not keep them)."""
+def urdf_velocity_limits(path: str, names: Sequence[str] | None = None) -> np.ndarray:
+    """Joint velocity limits [rad/s] of ``names`` (default: the URDF's wire order,
+    :func:`~pbd_sim.wire.urdf_joint_names`); MuJoCo does not keep them."""
+    names = urdf_joint_names(path) if names is None else list(names)
     root = ET.parse(path).getroot()
     lim = {}
     for j in root.iter("joint"):
         el = j.find("limit")
         if el is not None and el.get("velocity") is not None:
             lim[j.get("name")] = float(el.get("velocity"))
-    missing = [n for n in JOINT_NAMES if n not in lim]
+    missing = [n for n in names if n not in lim]
     if missing:
         raise ValueError(f"{path}: no velocity limit for {missing}")
-    return np.array([lim[n] for n in JOINT_NAMES])
+    return np.array([lim[n] for n in names])
 
 
-def build_spec(cfg: PlantConfig) -> mujoco.MjSpec:
-    """URDF -> MjSpec, plus motors, F/T sensors, scene, grasp welds and latch."""
-    spec = mujoco.MjSpec.from_file(cfg.urdf)
+def build_spec(cfg: PlantConfig, names: Sequence[str] | None = None) -> mujoco.MjSpec:
+    """URDF -> MjSpec, plus motors (one per joint of ``names``, default the URDF's wire order),
+    F/T sensors, and the scene: floor, table, pedestal, parts, grasp welds, latch and fixture
+    (``"assembly"``), or the floor alone (``"bare"``)."""
+    if cfg.scene_kind not in SCENES:
+        raise ValueError(f"PlantConfig.scene_kind {cfg.scene_kind!r}: must be one of {SCENES}")
+    names = urdf_joint_names(cfg.urdf) if names is None else list(names)
+    # MuJoCo's URDF import: fixed joints vanish (their child links merged into the parent) and
+    # visual geoms are dropped unless the URDF's <mujoco><compiler discardvisual="false"
+    # fusestatic="false"/></mujoco> element says otherwise; the plant needs the tool and F/T
+    # frames as bodies, so the description must carry it. Mesh geometry is read from files
+    # next to the URDF: a description to run here uses primitives (or none)
+    try:
+        spec = mujoco.MjSpec.from_file(cfg.urdf)
+    except ValueError as e:
+        raise ValueError(f"{cfg.urdf}: MuJoCo cannot load it: {e}") from e
     spec.modelname = "pbd_plant"
     scene.set_options(spec)
     if not cfg.gravity:
         spec.option.gravity = [0.0, 0.0, 0.0]
-    for name in JOINT_NAMES:
+    for name in names:
         j = spec.joint(name)
         if j is None:
             raise ValueError(f"{cfg.urdf}: no joint {name!r}")
@@ -271,11 +322,13 @@ def build_spec(cfg: PlantConfig) -> mujoco.MjSpec:
             g.contype = scene.ROBOT_CONTYPE
             g.conaffinity = scene.ROBOT_CONAFFINITY
             g.friction = [0.5, 0.005, 0.0001]
-    for arm in ARMS:
-        ft = spec.body(f"{arm}_ft_sensor")
-        tcp = spec.body(f"{arm}_tcp")
+    for arm, ft_name, tcp_name in zip(ARMS, cfg.ft_frames, cfg.tool_frames):
+        ft = spec.body(ft_name)
+        tcp = spec.body(tcp_name)
         if ft is None or tcp is None:
-            raise ValueError(f"{cfg.urdf}: missing {arm}_ft_sensor or {arm}_tcp link")
+            missing = [n for n, b in ((ft_name, ft), (tcp_name, tcp)) if b is None]
+            raise ValueError(f"{cfg.urdf}: no link {missing} ({arm} F/T sensor / TCP frame; a fixed "
+                             "joint's child needs <compiler fusestatic=\"false\"/> to stay a body)")
         ft.add_site(name=f"{arm}_ft_site", size=[0.005, 0.005, 0.005])
         spec.add_sensor(name=f"{arm}_ft_force", type=mujoco.mjtSensor.mjSENS_FORCE,
                         objtype=mujoco.mjtObj.mjOBJ_SITE, objname=f"{arm}_ft_site")
@@ -288,12 +341,18 @@ def build_spec(cfg: PlantConfig) -> mujoco.MjSpec:
                          pos=[0.0, side * 0.024, -0.02], contype=0, conaffinity=0,
                          group=1, rgba=[0.3, 0.3, 0.3, 1.0], mass=0.0)
     p = cfg.scene
+    if cfg.scene_kind == "bare":
+        # the floor of the assembly scene (same contact parameters), nothing else
+        spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[3.0, 3.0, 0.1],
+                                rgba=[0.9, 0.9, 0.9, 1.0], **scene._contact_kw(p))
+        return spec
     scene.add_table_and_pedestal(spec, p)
     scene.add_tube_a(spec.worldbody, p, pos=(0.4, 0.1, 1.5), free=True)
     scene.add_tube_b(spec.worldbody, p, pos=(0.4, -0.1, 1.5), free=True)
-    for arm, name in (("left", "grasp_left"), ("right", "grasp_right")):
+    for arm, tcp_name in zip(ARMS, cfg.tool_frames):
+        name = f"grasp_{arm}"
         spec.add_equality(name=name, type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
-                          name1=f"{arm}_tcp", name2=PART_OF_ARM[arm], active=False,
+                          name1=tcp_name, name2=PART_OF_ARM[arm], active=False,
                           solref=list(cfg.weld_solref), solimp=list(cfg.weld_solimp))
     spec.add_equality(name="latch", type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
                       name1=TUBE_A, name2=TUBE_B, active=False, solref=list(cfg.weld_solref),
@@ -328,7 +387,13 @@ class Plant:
 
     def __init__(self, cfg: PlantConfig | None = None, operator: OperatorProfile | None = None):
         self.cfg = cfg or PlantConfig()
-        self.spec = build_spec(self.cfg)
+        #: the wire order (the URDF's actuated joints) and its length
+        self.joint_names: list[str] = urdf_joint_names(self.cfg.urdf)
+        self.n = len(self.joint_names)
+        self.joint_names_hash = joint_names_hash(self.joint_names)
+        #: the scene has the parts (tubes, grasp welds, latch); the bare scene has none
+        self.has_parts = self.cfg.scene_kind == "assembly"
+        self.spec = build_spec(self.cfg, self.joint_names)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         self.operator = operator or OperatorProfile()
@@ -337,28 +402,43 @@ class Plant:
         #: a scripted :class:`OperatorProfile` gives ``wrenches(t)``
         self._op_update = getattr(self.operator, "update", None)
         m = self.model
-        jid = [m.joint(n).id for n in JOINT_NAMES]
+        n = self.n
+        jid = [m.joint(name).id for name in self.joint_names]
         self.qpos_adr = np.array([m.jnt_qposadr[j] for j in jid])
         self.dof_adr = np.array([m.jnt_dofadr[j] for j in jid])
-        self.act_id = np.array([m.actuator(f"{n}_motor").id for n in JOINT_NAMES])
+        self.act_id = np.array([m.actuator(f"{name}_motor").id for name in self.joint_names])
         self.tau_limit = np.array([m.actuator_ctrlrange[a][1] for a in self.act_id])
         self._neg_tau_limit = -self.tau_limit
-        self._ctrl_buf = np.zeros(N_JOINTS)
+        self._ctrl_buf = np.zeros(n)
+        self._qqd_buf = memoryview(np.zeros(2 * n))  #: packed [q, qdot] for the limit monitor
         self.q_lo = np.array([m.jnt_range[j][0] for j in jid])
         self.q_hi = np.array([m.jnt_range[j][1] for j in jid])
-        self.tcp_body = {a: m.body(f"{a}_tcp").id for a in ARMS}
-        self.wrist_body = {a: m.body(f"{a}_link_7").id for a in ARMS}
-        self.part_body = {a: m.body(PART_OF_ARM[a]).id for a in ARMS}
-        self.part_qadr = {a: m.jnt_qposadr[m.joint(f"{PART_OF_ARM[a]}_free").id] for a in ARMS}
-        self.grasp_eq = {a: m.equality(f"grasp_{a}").id for a in ARMS}
-        self.latch_eq = m.equality("latch").id
+        #: the default start posture (``PlantConfig.q0 = None``): DEFAULT_Q0 on the LWR, the
+        #: midpoints of the joint ranges otherwise (0 for an unlimited joint)
+        if self.joint_names == LWR_JOINT_NAMES:
+            self.q0_default = np.asarray(DEFAULT_Q0, float)
+        else:
+            limited = np.array([bool(m.jnt_limited[j]) for j in jid])
+            self.q0_default = np.clip(np.where(limited, 0.5 * (self.q_lo + self.q_hi), 0.0),
+                                      np.where(limited, self.q_lo, -np.inf), np.where(limited, self.q_hi, np.inf))
+        self.tcp_body = {a: m.body(name).id for a, name in zip(ARMS, self.cfg.tool_frames)}
+        ft_body = {a: m.body(name).id for a, name in zip(ARMS, self.cfg.ft_frames)}
+        #: where the operator pushes: the F/T frame's parent link (the LWR's link 7)
+        self.wrist_body = {a: int(m.body_parentid[ft_body[a]]) for a in ARMS}
+        if self.has_parts:
+            self.part_body = {a: m.body(PART_OF_ARM[a]).id for a in ARMS}
+            self.part_qadr = {a: m.jnt_qposadr[m.joint(f"{PART_OF_ARM[a]}_free").id] for a in ARMS}
+            self.grasp_eq = {a: m.equality(f"grasp_{a}").id for a in ARMS}
+            self.latch_eq = m.equality("latch").id
+        else:
+            self.part_body, self.part_qadr, self.grasp_eq, self.latch_eq = {}, {}, {}, None
         self.ft_adr = {}
         for a in ARMS:
             fs = m.sensor(f"{a}_ft_force").id
             ts = m.sensor(f"{a}_ft_torque").id
             self.ft_adr[a] = (m.sensor_adr[fs], m.sensor_adr[ts])
-        self.holds = {a: self.cfg.hold(a) for a in ARMS}
-        self.qdot_limit = urdf_velocity_limits(self.cfg.urdf)
+        self.holds = {a: self.cfg.hold(a) for a in ARMS} if self.has_parts else {}
+        self.qdot_limit = urdf_velocity_limits(self.cfg.urdf, self.joint_names)
         self.contacts = gt.ContactMonitor(m)
         #: the contact monitor's peaks (and their times) when the latch snapped (``None``: not latched)
         self.peak_at_latch: dict | None = None
@@ -376,14 +456,15 @@ class Plant:
         self._xfrc_base_mv = None
         self._fast = self._bind_fast()
         self.fixture_body = self.fixture_joint = self.fixture_geom = None
-        if self.cfg.fixture_stiffness is not None:
+        if self.cfg.fixture_stiffness is not None and self.has_parts:
             self.fixture_body = m.body(FIXTURE).id
             self.fixture_joint = m.joint(FIXTURE_JOINT).id
             self.fixture_geom = m.geom(f"{FIXTURE}_geom").id
-        self._site_mouth = m.site(f"{TUBE_A}_mouth").id
-        self._site_tip = m.site(f"{TUBE_B}_tip").id
-        self._site_mouth_v = self.data.site_xpos[self._site_mouth]  # views (rows of site_xpos)
-        self._site_tip_v = self.data.site_xpos[self._site_tip]
+        if self.has_parts:
+            self._site_mouth = m.site(f"{TUBE_A}_mouth").id
+            self._site_tip = m.site(f"{TUBE_B}_tip").id
+            self._site_mouth_v = self.data.site_xpos[self._site_mouth]  # views (rows of site_xpos)
+            self._site_tip_v = self.data.site_xpos[self._site_tip]
         self.gripper_state = [GRIPPER_OPEN, GRIPPER_OPEN]
         self.latched = False
         self.seq = 0
@@ -394,12 +475,33 @@ class Plant:
     def reset(self, q0: Sequence[float] | None = None, grasped: tuple[bool, bool] | None = None) -> None:
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
-        q0 = np.asarray(self.cfg.q0 if q0 is None else q0, float)
-        if q0.shape != (N_JOINTS,):
-            raise ValueError(f"q0 must have {N_JOINTS} entries, got {q0.shape}")
+        q0 = np.asarray(self.q0 if q0 is None else q0, float)
+        if q0.shape != (self.n,):
+            raise ValueError(f"q0 must have {self.n} entries ({self.cfg.urdf}), got {q0.shape}")
         d.qpos[self.qpos_adr] = q0
         mujoco.mj_kinematics(m, d)
-        grasped = self.cfg.grasped if grasped is None else grasped
+        if self.has_parts:
+            self._reset_parts(self.cfg.grasped if grasped is None else grasped)
+        else:
+            self.gripper_state[:] = [GRIPPER_OPEN, GRIPPER_OPEN]
+            self.latched = False
+        mujoco.mj_forward(m, d)
+        self.contacts = gt.ContactMonitor(m)
+        #: the contact monitor's peaks (and their times) when the latch snapped (``None``: not latched)
+        self.peak_at_latch: dict | None = None
+        self.peak_time_at_latch: dict | None = None
+        self.latched_at: float | None = None
+        self.limits = self._new_limit_monitor()
+        self.seq = 0
+        self._stepped1 = False
+
+    @property
+    def q0(self) -> np.ndarray:
+        """The start posture: ``PlantConfig.q0``, or :attr:`q0_default` when that is ``None``."""
+        return self.q0_default.copy() if self.cfg.q0 is None else np.asarray(self.cfg.q0, float)
+
+    def _reset_parts(self, grasped: tuple[bool, bool]) -> None:
+        m, d = self.model, self.data
         for a in ARMS:
             d.eq_active[self.grasp_eq[a]] = 0
         d.eq_active[self.latch_eq] = 0
@@ -419,15 +521,6 @@ class Plant:
             self.gripper_state[i] = GRIPPER_OPEN
             if grasped[i]:
                 self._close(a)
-        mujoco.mj_forward(m, d)
-        self.contacts = gt.ContactMonitor(m)
-        #: the contact monitor's peaks (and their times) when the latch snapped (``None``: not latched)
-        self.peak_at_latch: dict | None = None
-        self.peak_time_at_latch: dict | None = None
-        self.latched_at: float | None = None
-        self.limits = self._new_limit_monitor()
-        self.seq = 0
-        self._stepped1 = False
 
     def _new_limit_monitor(self) -> gt.LimitMonitor:
         return gt.LimitMonitor(self.qpos_adr, self.q_lo, self.q_hi, self.tau_limit,
@@ -472,6 +565,11 @@ class Plant:
 
     def set_gripper(self, arm: str, cmd: int) -> None:
         i = ARMS.index(arm)
+        if not self.has_parts:
+            # bare scene: nothing to grasp; the command is checked and ignored (stays open)
+            if cmd not in (GRIPPER_OPEN, GRIPPER_CLOSED):
+                raise CommandError(f"gripper command {cmd} for {arm} is neither open (0) nor closed (1)")
+            return
         if cmd == GRIPPER_CLOSED and self.gripper_state[i] != GRIPPER_CLOSED:
             self._close(arm)
         elif cmd == GRIPPER_OPEN and self.gripper_state[i] != GRIPPER_OPEN:
@@ -480,10 +578,10 @@ class Plant:
             raise CommandError(f"gripper command {cmd} for {arm} is neither open (0) nor closed (1)")
 
     def holding(self, arm: str) -> bool:
-        return bool(self.data.eq_active[self.grasp_eq[arm]])
+        return self.has_parts and bool(self.data.eq_active[self.grasp_eq[arm]])
 
     def _update_latch(self) -> None:
-        if not self.cfg.latch or self.latched:
+        if not self.cfg.latch or self.latched or not self.has_parts:
             return
         d = self.data
         # cheap test first: B's tip near A's mouth (this runs every tick; plain floats are
@@ -563,36 +661,39 @@ class Plant:
         )
 
     def _state_views(self, st: PlantState):
+        """Views onto ``st``: the first ``n`` entries of q, qdot, tau_measured (the rest stay
+        0) and both wrenches (12 contiguous f64, see wire.py), as arrays and memoryviews."""
         v = self._state_view
         if v is None or v[0] is not st:
-            n = N_JOINTS
-            # q, qdot, tau_measured, wrench_left, wrench_right: contiguous f64 (see wire.py)
-            # (native-order float64 view: ctypes exports "<d", which memoryview cannot assign)
-            body = np.ctypeslib.as_array((ctypes.c_double * (3 * n + 12)).from_buffer(st, PlantState.q.offset)).view(np.float64)
-            hdr = np.ctypeslib.as_array((ctypes.c_uint64 * 4).from_buffer(st, 0))
-            mv = memoryview(body)
-            v = self._state_view = (st, hdr, body, body[: 3 * n], body[3 * n :], body[: 2 * n],
-                                    mv[:n], mv[n : 2 * n], mv[2 * n : 3 * n], mv[: 2 * n])
+            n = self.n
+
+            def f64(offset, count):
+                # native-order float64 view: ctypes exports "<d", which memoryview cannot assign
+                return np.ctypeslib.as_array((ctypes.c_double * count).from_buffer(st, offset)).view(np.float64)
+
+            q, qd, tau = (f64(PlantState.q.offset, n), f64(PlantState.qdot.offset, n),
+                          f64(PlantState.tau_measured.offset, n))
+            wr = f64(PlantState.wrench_left.offset, 12)
+            v = self._state_view = (st, q, qd, tau, wr, memoryview(q), memoryview(qd), memoryview(tau))
         return v
 
     def fill_state(self, st: PlantState) -> PlantState:
         d = self.data
         f = self._fast
         v = self._state_views(st)
-        body, wr = v[2], v[4]
+        wr = v[4]
         gs = self.gripper_state
-        # seq, layout_version, gripper_state[2] (u64), sim_time (f64): the first 40 bytes
-        _HEADER.pack_into(st, 0, self.seq, LAYOUT_VERSION, gs[0], gs[1], d.time)
+        # seq, layout_version, n_joints, joint_names_hash, gripper_state[2] (u64), sim_time (f64)
+        _HEADER.pack_into(st, 0, self.seq, LAYOUT_VERSION, self.n, self.joint_names_hash, gs[0], gs[1], d.time)
         if f is not None:
-            v[6][:] = f.mv_qpos
-            v[7][:] = f.mv_qvel
-            v[8][:] = f.mv_act
+            v[5][:] = f.mv_qpos
+            v[6][:] = f.mv_qvel
+            v[7][:] = f.mv_act
             np.negative(f.wrench, out=wr)
             return st
-        n = N_JOINTS
-        body[:n] = d.qpos[self.qpos_adr]
-        body[n : 2 * n] = d.qvel[self.dof_adr]
-        body[2 * n : 3 * n] = d.actuator_force[self.act_id]
+        v[1][:] = d.qpos[self.qpos_adr]
+        v[2][:] = d.qvel[self.dof_adr]
+        v[3][:] = d.actuator_force[self.act_id]
         sd = d.sensordata
         for k, arm in enumerate(ARMS):
             fa, ta = self.ft_adr[arm]
@@ -614,7 +715,10 @@ class Plant:
         self._apply_wrenches()
         self._wrenches_set = True
         if st is not None and self._fast is not None:
-            self.limits.stage_state(self._state_views(st)[9])
+            v, buf, n = self._state_views(st), self._qqd_buf, self.n
+            buf[:n] = v[5]
+            buf[n:] = v[6]
+            self.limits.stage_state(buf)
             self._state_staged = True
 
     def state(self) -> PlantState:
@@ -641,12 +745,13 @@ class Plant:
         """``tau_mv``: a float64 memoryview of ``tau`` (the command's), for the copy into ctrl."""
         lim = self.limits
         f = self._fast
-        ratio = lim.torque_ratio(tau) if f is not None and tau.shape == (N_JOINTS,) else float("nan")
+        n = self.n
+        ratio = lim.torque_ratio(tau) if f is not None and tau.shape == (n,) else float("nan")
         # within the limits (hence finite): nothing to clamp; otherwise the full checks
         fast = ratio <= 1.0
         # tau . tau is finite iff every entry is (NaN and +-inf propagate): one cheap check
-        if not fast and (tau.shape != (N_JOINTS,) or not math.isfinite(float(tau @ tau))):
-            raise CommandError(f"torques must be {N_JOINTS} finite numbers, got {tau!r}")
+        if not fast and (tau.shape != (n,) or not math.isfinite(float(tau @ tau))):
+            raise CommandError(f"torques must be {n} finite numbers ({self.cfg.urdf}), got {tau!r}")
         if g0 is not None and (g0 not in (GRIPPER_OPEN, GRIPPER_CLOSED) or g1 not in (GRIPPER_OPEN, GRIPPER_CLOSED)):
             raise CommandError(f"gripper command {(g0, g1)}: each must be open (0) or closed (1)")
         d = self.data
@@ -733,22 +838,28 @@ class Plant:
         current state (tick ``self.seq``)."""
         if cmd.seq != self.seq:
             raise SequenceError(self.seq, cmd.seq)
-        if cmd.layout_version != LAYOUT_VERSION:
-            raise CommandError(f"command layout version {cmd.layout_version}, expected {LAYOUT_VERSION}")
+        self._check_header(cmd.layout_version, cmd.n_joints)
+
+    def _check_header(self, version: int, n_joints: int) -> None:
+        if version != LAYOUT_VERSION:
+            raise CommandError(f"command layout version {version}, expected {LAYOUT_VERSION}")
+        if n_joints != self.n:
+            raise CommandError(f"command for {n_joints} joints, the plant's robot ({self.cfg.urdf}) has {self.n}")
 
     def apply_command(self, cmd: PlantCommand) -> None:
         """:meth:`check_command`, then :meth:`apply` its torques and gripper commands."""
         v = self._cmd_view
         if v is None or v[0] is not cmd:
-            # seq, layout_version, mode, gripper_cmd[2] (u64) and tau (f64), see wire.py
-            hdr = np.ctypeslib.as_array((ctypes.c_uint64 * 5).from_buffer(cmd, 0))
-            tau = np.ctypeslib.as_array((ctypes.c_double * N_JOINTS).from_buffer(cmd, PlantCommand.tau.offset)).view(np.float64)
+            # seq, layout_version, n_joints, mode, gripper_cmd[2] (u64) and tau (f64, the first
+            # n of them), see wire.py
+            hdr = np.ctypeslib.as_array((ctypes.c_uint64 * _CMD_HEADER).from_buffer(cmd, 0))
+            tau = np.ctypeslib.as_array((ctypes.c_double * self.n).from_buffer(cmd, PlantCommand.tau.offset)).view(np.float64)
             v = self._cmd_view = (cmd, hdr, tau, memoryview(tau))
-        seq, version, _mode, g0, g1 = v[1].tolist()
+        seq, version, n_joints, _mode, g0, g1 = v[1].tolist()
         if seq != self.seq:
             raise SequenceError(self.seq, seq)
-        if version != LAYOUT_VERSION:
-            raise CommandError(f"command layout version {version}, expected {LAYOUT_VERSION}")
+        if version != LAYOUT_VERSION or n_joints != self.n:
+            self._check_header(version, n_joints)
         self._apply(v[2], g0, g1, v[3])
 
     def lockstep_tick(self, publish: Callable[[PlantState], None], receive: Callable[[int], PlantCommand]) -> PlantCommand:
@@ -761,10 +872,16 @@ class Plant:
         return cmd
 
     # ----------------------------------------------------------- ground truth
-    def insertion(self) -> gt.InsertionResult:
+    def insertion(self) -> gt.InsertionResult | None:
+        """Tube B in tube A (``None`` in the bare scene: no parts)."""
+        if not self.has_parts:
+            return None
         return gt.insertion_result(self.model, self.data, self.cfg.scene)
 
-    def seat(self) -> gt.SeatResult:
+    def seat(self) -> gt.SeatResult | None:
+        """Tube A on the pedestal (``None`` in the bare scene: no parts)."""
+        if not self.has_parts:
+            return None
         return gt.seat_result(self.model, self.data, self.cfg.scene)
 
     def fixture(self) -> FixtureState | None:

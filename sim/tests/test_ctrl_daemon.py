@@ -18,7 +18,7 @@ import pytest
 from pbd_sim.ipc import PlantEndpoint
 from pbd_sim.plant import DEFAULT_Q0, default_hold
 from pbd_sim.scene import SceneParams
-from pbd_sim.wire import PlantState
+from pbd_sim.wire import LAYOUT_VERSION, LWR_JOINT_NAMES, PlantState, joint_names_hash
 
 pbd_log = pytest.importorskip("pbd.log")
 quat = pytest.importorskip("pbd.quat")
@@ -118,7 +118,7 @@ def check_ros2_profile(path, log):
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    from pbd_sim.wire import JOINT_NAMES
+    from pbd_sim.wire import LWR_JOINT_NAMES as JOINT_NAMES
 
     decoded, urdf, tf, joint_states, parts = {}, None, [], [], {}
     with open(path, "rb") as f:
@@ -179,7 +179,9 @@ class FakePlant:
         self.ep = PlantEndpoint(prefix, node_name="fake-plant")
         self.ep.wait_for_controller(30.0)
         self.st = PlantState()
-        self.st.layout_version = 1
+        self.st.layout_version = LAYOUT_VERSION
+        self.st.n_joints = len(LWR_JOINT_NAMES)
+        self.st.joint_names_hash = joint_names_hash(LWR_JOINT_NAMES)
         self.seq = 0
 
     def tick(self, q=None, seq=None):

@@ -21,7 +21,7 @@ from pbd_sim.operator import (
 from pbd_sim.plant import Plant, PlantConfig
 from pbd_sim.quaternion import mul as quat_mul
 from pbd_sim.quaternion import rotation_error
-from pbd_sim.wire import PlantCommand
+from pbd_sim.wire import LAYOUT_VERSION, PlantCommand
 
 learn = pytest.importorskip("pbd.learn")
 
@@ -281,9 +281,10 @@ class _Echo:
     def __init__(self, plant):
         self.plant = plant
         self.cmd = PlantCommand()
-        self.cmd.layout_version = 1
+        self.cmd.layout_version = LAYOUT_VERSION
+        self.cmd.n_joints = plant.n
         self.cmd.gripper_cmd[0] = self.cmd.gripper_cmd[1] = 1
-        self.tau = np.ctypeslib.as_array(self.cmd.tau)
+        self.tau = np.ctypeslib.as_array(self.cmd.tau)[: plant.n]
 
     def publish(self, st):
         self.st = st

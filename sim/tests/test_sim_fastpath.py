@@ -9,7 +9,7 @@ import numpy as np
 from pbd_sim import ipc
 from pbd_sim.ground_truth import LimitMonitor
 from pbd_sim.plant import OperatorProfile, Plant, Segment
-from pbd_sim.wire import PlantCommand, PlantState
+from pbd_sim.wire import LAYOUT_VERSION, PlantCommand, PlantState
 
 OPERATOR = OperatorProfile([Segment(0.1, 0.6, "left", [20, 0, -10, 0, 1, 0]),
                             Segment(0.3, 0.9, "right", [0, 15, 0, 0.5, 0, 0])])
@@ -30,9 +30,11 @@ class InProcessController:
 
     def __init__(self, plant):
         self.cmd = PlantCommand()
-        self.cmd.layout_version = 1
-        self.tau = np.ctypeslib.as_array(self.cmd.tau)
-        self.q_ref = np.asarray(plant.cfg.q0, float)
+        self.cmd.layout_version = LAYOUT_VERSION
+        self.cmd.n_joints = plant.n
+        self.tau = np.ctypeslib.as_array(self.cmd.tau)[: plant.n]
+        self.q_ref = plant.q0
+        self.n = plant.n
         self.states = []
 
     def publish(self, st):
@@ -41,7 +43,8 @@ class InProcessController:
 
     def receive(self, timeout):
         st = self.st
-        self.tau[:] = pd(np.ctypeslib.as_array(st.q), np.ctypeslib.as_array(st.qdot), self.q_ref)
+        n = self.n
+        self.tau[:] = pd(np.ctypeslib.as_array(st.q)[:n], np.ctypeslib.as_array(st.qdot)[:n], self.q_ref)
         self.cmd.seq = st.seq
         self.cmd.gripper_cmd[0], self.cmd.gripper_cmd[1] = gripper(st.seq)
         return self.cmd
@@ -66,7 +69,7 @@ def test_lockstep_tick_equals_plain_steps_bit_for_bit():
     ctrl = InProcessController(a)
     ipc.run_lockstep(a, ctrl, TICKS)
     b = new_plant()
-    q_ref = np.asarray(b.cfg.q0, float)
+    q_ref = b.q0
     plain_states = []
     for _ in range(TICKS):
         b.step1()

@@ -58,7 +58,7 @@ def test_round_trip_sequence_numbers_and_latency(pbd_ctrl, prefix, plant):
     assert peer["seq_gaps"] == 0 and peer["wait"] == "event"
     assert plant.seq == n and plant.time == pytest.approx(n * 0.0005)
     # the PD of the peer acted: the arms stay near the start (they would fall with zero torque)
-    assert np.abs(plant.q() - np.asarray(plant.cfg.q0)).max() < 0.3
+    assert np.abs(plant.q() - plant.q0).max() < 0.3
     s = stats.summary()
     print("\nlockstep event mode:", s, "peer:", peer)
     assert s["rtt_p50_us"] > 0 and np.isfinite(s["rtt_p99_us"])

@@ -18,7 +18,8 @@ from pbd_sim.plant import (
     Segment,
     SequenceError,
 )
-from pbd_sim.wire import GRIPPER_CLOSED, GRIPPER_OPEN, JOINT_NAMES, PlantCommand
+from pbd_sim.wire import GRIPPER_CLOSED, GRIPPER_OPEN, LAYOUT_VERSION, PlantCommand
+from pbd_sim.wire import LWR_JOINT_NAMES as JOINT_NAMES
 
 
 @pytest.fixture(scope="module")
@@ -258,7 +259,8 @@ def test_wrong_sequence_number_is_detected():
     def answer(seq):
         c = PlantCommand()
         c.seq = seq
-        c.layout_version = 1
+        c.layout_version = LAYOUT_VERSION
+        c.n_joints = p.n
         for i, t in enumerate(p.data.qfrc_bias[p.dof_adr]):
             c.tau[i] = t
         return c
@@ -278,7 +280,7 @@ def test_wrong_sequence_number_is_detected():
     with pytest.raises(CommandError):
         p.apply_command(bad)
     old = answer(p.seq)
-    old.layout_version = 2
+    old.layout_version = LAYOUT_VERSION - 1
     with pytest.raises(CommandError):
         p.apply_command(old)
     odd = answer(p.seq)

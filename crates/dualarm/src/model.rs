@@ -157,6 +157,8 @@ pub struct Model {
     pub gravity: Vector3<f64>,
     /// What the description got away with ([`LoadWarning`]).
     pub warnings: Vec<LoadWarning>,
+    /// Dofs in the order the URDF lists their joints (the order of the controller's wire).
+    pub urdf_order: Vec<usize>,
 }
 
 const KNOWN_TYPES: [&str; 7] = [
@@ -847,6 +849,11 @@ impl Model {
         }
         let dynamics_links: Vec<usize> = (0..links.len()).filter(|&k| needed[k]).collect();
         let (arms, shared) = arms(&links, tcp1, tcp2)?;
+        let urdf_order = robot
+            .joints
+            .iter()
+            .filter_map(|j| joints.iter().position(|d| d.name == j.name))
+            .collect();
         Ok(Model {
             name: robot.name.clone(),
             links,
@@ -857,6 +864,7 @@ impl Model {
             dynamics_links,
             gravity: Vector3::new(0.0, 0.0, -9.81),
             warnings,
+            urdf_order,
         })
     }
 
@@ -881,6 +889,14 @@ impl Model {
     /// Joint names in dof order.
     pub fn joint_names(&self) -> Vec<String> {
         self.joints.iter().map(|j| j.name.clone()).collect()
+    }
+
+    /// Joint names in the order the URDF lists them ([`Model::urdf_order`]).
+    pub fn joint_names_in_urdf_order(&self) -> Vec<String> {
+        self.urdf_order
+            .iter()
+            .map(|&i| self.joints[i].name.clone())
+            .collect()
     }
 
     /// Frame names in link order.

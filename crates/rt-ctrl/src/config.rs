@@ -3,6 +3,8 @@
 //!
 //! ```toml
 //! mode = "hold"                 # hold | joint | cartesian | script | dmp | teach | play | zero
+//! urdf = "models/bimanual_6dof.urdf"   # the robot (default: the embedded bimanual_lwr4)
+//! tool_frames = ["l_tool0", "r_tool0"] # its TCP frames (default: left_tcp, right_tcp)
 //! [plant]                       # the plant process pbd-ctrl spawns and supervises
 //! spawn = true
 //! command = [".venv/bin/python", "-m", "pbd_sim"]   # default: see `default_python`
@@ -27,7 +29,8 @@
 //! joint_kp = 300.0
 //! joint_kd = 30.0
 //! joint_move_time = 2.0         # seconds of the minimum-jerk move to `home`
-//! home = [0.0, ...]             # 15 joint positions (default: the plant's start posture)
+//! home = [0.0, ...]             # one position per joint, wire order (default for the embedded
+//!                               # robot: the plant's start posture; other robots must give it)
 //! k_pos = 4000.0                # Cartesian task stiffness [N/m] (physical)
 //! k_rot = 150.0                 # [N m/rad]
 //! k_null = 10.0
@@ -48,7 +51,7 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-use crate::wire::N_JOINTS;
+use crate::wire::MAX_JOINTS;
 
 /// What went wrong reading the configuration.
 #[derive(Debug, thiserror::Error)]
@@ -309,8 +312,9 @@ impl Default for LogConfig {
 /// Largest `[log] ros_rate_hz` (the loop rate) [Hz].
 pub const ROS_RATE_MAX_HZ: f64 = 2000.0;
 
-/// The plant's start posture (`pbd_sim.plant.DEFAULT_Q0`, compared by a test).
-pub const DEFAULT_HOME: [f64; N_JOINTS] = pbd_learn::config::HOME_Q;
+/// The embedded robot's start posture in the plant (`pbd_sim.plant.DEFAULT_Q0`, compared by
+/// a test): `gains.home` of that robot when the configuration gives none.
+pub const DEFAULT_HOME: [f64; 15] = pbd_learn::config::HOME_Q;
 
 /// Gains.
 #[derive(Debug, Clone, Deserialize)]
@@ -324,7 +328,8 @@ pub struct GainsConfig {
     pub joint_kd: f64,
     /// Duration of the minimum-jerk move to `home` [s].
     pub joint_move_time: f64,
-    /// Home posture (15 values, wire joint order).
+    /// Home posture (one value per joint, wire order; empty: the embedded robot's start
+    /// posture, see [`DEFAULT_HOME`]), at most [`MAX_JOINTS`].
     pub home: Vec<f64>,
     /// Cartesian translational stiffness of the absolute and relative task [N/m] (physical:
     /// a static push `F` deflects the task by `F / k_pos`).
@@ -364,7 +369,7 @@ impl Default for GainsConfig {
             joint_kp: 300.0,
             joint_kd: 30.0,
             joint_move_time: 2.0,
-            home: DEFAULT_HOME.to_vec(),
+            home: Vec::new(),
             k_pos: 4000.0,
             k_rot: 150.0,
             damping_ratio: 1.0,
@@ -811,8 +816,13 @@ pub struct Config {
     pub teach: TeachConfig,
     /// Play mode.
     pub play: PlayConfig,
-    /// URDF of the robot model.
+    /// URDF of the robot model ("" = the embedded `bimanual_lwr4`); a spawned plant is given
+    /// the same file, tool frames and F/T sensor frames (`--urdf`, `--tool-frames`,
+    /// `--ft-frames`).
     pub urdf: String,
+    /// The TCP frames (left, right) of `urdf`: arms 1 and 2 of eq. 1-5 ("" = `left_tcp`,
+    /// `right_tcp`; see [`Config::tool_frames`]).
+    pub tool_frames: [String; 2],
     /// The TOML text the configuration was read from (stored in the log).
     #[serde(skip)]
     pub source: String,
@@ -864,6 +874,21 @@ impl Config {
         Ok(c)
     }
 
+    /// The TCP frames (left, right): `tool_frames`, `left_tcp` / `right_tcp` where empty.
+    pub fn tool_frames(&self) -> [&str; 2] {
+        fn pick<'a>(s: &'a str, default: &'static str) -> &'a str {
+            if s.is_empty() {
+                default
+            } else {
+                s
+            }
+        }
+        [
+            pick(&self.tool_frames[0], "left_tcp"),
+            pick(&self.tool_frames[1], "right_tcp"),
+        ]
+    }
+
     /// The robot description's URDF text: the file `urdf`, or the embedded default when it
     /// is empty. The error names the file.
     pub fn robot_description(&self) -> Result<std::borrow::Cow<'static, str>, String> {
@@ -911,10 +936,10 @@ impl Config {
         ] {
             finite(w, v, 0.0)?;
         }
-        if g.home.len() != N_JOINTS || g.home.iter().any(|x| !x.is_finite()) {
+        if g.home.len() > MAX_JOINTS || g.home.iter().any(|x| !x.is_finite()) {
             return Err(ConfigError::Invalid {
                 what: "gains.home".into(),
-                reason: format!("needs {N_JOINTS} finite joint positions"),
+                reason: format!("needs at most {MAX_JOINTS} finite joint positions"),
             });
         }
         in_ranges(
@@ -1021,10 +1046,10 @@ impl Config {
                 check_com(&what("left_com"), &c)?;
             }
             if let Some(p) = &s.posture {
-                if p.len() != N_JOINTS || p.iter().any(|x| !x.is_finite()) {
+                if p.len() > MAX_JOINTS || p.iter().any(|x| !x.is_finite()) {
                     return Err(ConfigError::Invalid {
                         what: what("posture"),
-                        reason: format!("needs {N_JOINTS} finite joint positions"),
+                        reason: format!("needs at most {MAX_JOINTS} finite joint positions"),
                     });
                 }
             }
@@ -1082,7 +1107,7 @@ mod tests {
         let c = Config::from_toml("", "x").unwrap();
         assert_eq!(c.mode, Mode::Hold);
         assert_eq!(c.looping.period_us, 500);
-        assert_eq!(c.gains.home.len(), N_JOINTS);
+        assert!(c.gains.home.is_empty());
     }
 
     #[test]

@@ -74,6 +74,8 @@ pub enum EndReason {
     PlantLost,
     /// The iceoryx2 transport failed.
     TransportError,
+    /// The plant's first state is of another robot (joint count or names).
+    WrongRobot,
 }
 
 impl EndReason {
@@ -88,6 +90,7 @@ impl EndReason {
             EndReason::StartupTimeout => "startup-timeout",
             EndReason::PlantLost => "plant-lost",
             EndReason::TransportError => "transport-error",
+            EndReason::WrongRobot => "wrong-robot",
         }
     }
 
@@ -99,6 +102,7 @@ impl EndReason {
                 | EndReason::StartupTimeout
                 | EndReason::PlantLost
                 | EndReason::TransportError
+                | EndReason::WrongRobot
         )
     }
 }
@@ -252,6 +256,24 @@ impl PlantChild {
         }
         if !p.record.is_empty() {
             argv.extend(["--record".to_string(), p.record.clone()]);
+        }
+        if !cfg.urdf.is_empty() {
+            // the plant simulates the robot the controller models
+            let [tl, tr] = cfg.tool_frames();
+            let [fl, fr] = &cfg.payload.sensor_frames;
+            argv.extend(
+                [
+                    "--urdf",
+                    &cfg.urdf,
+                    "--tool-frames",
+                    tl,
+                    tr,
+                    "--ft-frames",
+                    fl,
+                    fr,
+                ]
+                .map(String::from),
+            );
         }
         argv.extend(p.args.iter().cloned());
         let mut cmd = Command::new(&argv[0]);
@@ -581,6 +603,8 @@ fn ros_context(cfg: &Config) -> Result<Option<RosContext>, String> {
         urdf: cfg.robot_description()?.into_owned(),
         scenario: cfg.source.clone(),
         period_s: 1.0 / cfg.log.ros_rate_hz,
+        tool_frames: cfg.tool_frames().map(String::from),
+        ft_frames: cfg.payload.sensor_frames.clone(),
     }))
 }
 
@@ -678,6 +702,24 @@ pub fn run_loop(
             }
         }
         silence.state_arrived();
+        if ticks == 0 && !ctrl.same_robot(&st) {
+            eprintln!(
+                "pbd-ctrl: the plant simulates another robot: {} joints (names hash {:#018x}), \
+                 the controller's robot has {} ({:?}, hash {:#018x}); give both the same URDF",
+                st.n_joints,
+                st.joint_names_hash,
+                ctrl.wire_joint_names().len(),
+                ctrl.wire_joint_names(),
+                crate::wire::joint_names_hash(ctrl.wire_joint_names()),
+            );
+            lp.events.push(
+                EventKind::BadState,
+                crate::controller::wrong_robot_code(st.n_joints),
+            );
+            lp.flush_events();
+            ended_by = EndReason::WrongRobot;
+            break;
+        }
         if ticks == 0 {
             // wall time counts from the first state (not the plant's start-up)
             t_start = Instant::now();

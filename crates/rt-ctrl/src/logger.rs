@@ -18,7 +18,6 @@
 use crate::ros2::{self, Cdr, TfWriter};
 use crate::wire::{
     command_layout, field, state_layout, PlantCommand, PlantState, StructLayout, GRIPPER_CLOSED,
-    JOINT_NAMES,
 };
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -353,10 +352,11 @@ pub struct RosContext {
     pub scenario: String,
     /// Period of `/joint_states`, `/tf`, `/parts` and the wrenches in simulation time [s].
     pub period_s: f64,
+    /// The TCP frames (left, right) of the description.
+    pub tool_frames: [String; 2],
+    /// The wrist F/T sensor frames (left, right): the wrenches' `frame_id`.
+    pub ft_frames: [String; 2],
 }
-
-/// Names of the wrist F/T sensor frames (`crate::wire`), the wrenches' `frame_id`.
-const FT_FRAMES: [&str; 2] = ["left_ft_sensor", "right_ft_sensor"];
 
 /// The standard channels and what writing them needs.
 struct RosChannels {
@@ -365,6 +365,9 @@ struct RosChannels {
     wrench: [u16; 2],
     parts: u16,
     tf_writer: TfWriter,
+    /// The robot's joints in wire order (the first `n` entries of the state's arrays).
+    joint_names: Vec<String>,
+    ft_frames: [String; 2],
     period_s: f64,
     /// Simulation time of the next messages, and of the last state seen [s].
     next_time: f64,
@@ -458,9 +461,11 @@ impl Logger {
                     path: path.to_path_buf(),
                     detail,
                 };
-                let model = pbd_dualarm::Model::from_urdf_str(&r.urdf, "left_tcp", "right_tcp")
+                let [left, right] = &r.tool_frames;
+                let model = pbd_dualarm::Model::from_urdf_str(&r.urdf, left, right)
                     .map_err(|e| robot(e.to_string()))?;
-                Some(TfWriter::new(model, &JOINT_NAMES).map_err(robot)?)
+                let names = model.joint_names_in_urdf_order();
+                Some((TfWriter::new(model, &names).map_err(robot)?, names))
             }
             None => None,
         };
@@ -564,7 +569,7 @@ impl Drop for Logger {
 fn start_ros(
     writer: &mut McapWriter,
     r: &RosContext,
-    tf_writer: TfWriter,
+    (tf_writer, joint_names): (TfWriter, Vec<String>),
 ) -> mcap::McapResult<RosChannels> {
     let (name, text) = ros2::string_schema();
     let description = add(writer, topic::ROBOT_DESCRIPTION, name, &text)?;
@@ -592,6 +597,8 @@ fn start_ros(
         wrench,
         parts,
         tf_writer,
+        joint_names,
+        ft_frames: r.ft_frames.clone(),
         period_s: r.period_s,
         next_time: 0.0,
         last_time: 0.0,
@@ -640,14 +647,15 @@ impl RosChannels {
         let t = s.sim_time;
         let mut cdr = Cdr::new(buf);
         cdr.header(t, "");
-        cdr.strings(&JOINT_NAMES);
-        cdr.f64s(&s.q);
-        cdr.f64s(&s.qdot);
-        cdr.f64s(&s.tau_measured);
+        let n = self.joint_names.len();
+        cdr.strings(&self.joint_names);
+        cdr.f64s(&s.q[..n]);
+        cdr.f64s(&s.qdot[..n]);
+        cdr.f64s(&s.tau_measured[..n]);
         write_message(writer, self.joint_states, s.seq, t, buf)?;
         let mut written = 1;
         for (arm, w) in [&s.wrench_left, &s.wrench_right].into_iter().enumerate() {
-            Cdr::new(buf).wrench(t, FT_FRAMES[arm], w);
+            Cdr::new(buf).wrench(t, &self.ft_frames[arm], w);
             write_message(writer, self.wrench[arm], s.seq, t, buf)?;
             written += 1;
         }
@@ -820,6 +828,8 @@ mod tests {
             urdf: crate::controller::DEFAULT_URDF.into(),
             scenario: "mode = \"hold\"\n".into(),
             period_s: 0.01,
+            tool_frames: ["left_tcp".into(), "right_tcp".into()],
+            ft_frames: ["left_ft_sensor".into(), "right_ft_sensor".into()],
         };
         let (mut sink, logger) = Logger::start(&path, 4096, Some(&ros)).unwrap();
         // 0.1 s at 2 kHz, a clock of 1e30 s, NaN, then 0.1 s again from 0

@@ -23,7 +23,7 @@ use std::time::Instant;
 
 use pbd_rt_ctrl::ipc::{IceoryxPlant, IpcSettings, WaitMode};
 use pbd_rt_ctrl::plant::{Plant, PlantError};
-use pbd_rt_ctrl::wire::{self, PlantCommand, PlantState, N_JOINTS};
+use pbd_rt_ctrl::wire::{self, PlantCommand, PlantState, MAX_JOINTS};
 
 use clap::{Args, CommandFactory, Parser, Subcommand, ValueEnum};
 use pbd_rt_ctrl::config::{Config, Mode};
@@ -235,7 +235,7 @@ fn echo_hold(a: &EchoArgs) -> Result<(), PlantError> {
         mode: wire::mode::ECHO,
         ..PlantCommand::default()
     };
-    let mut q_ref: Option<[f64; N_JOINTS]> = None;
+    let mut q_ref: Option<[f64; MAX_JOINTS]> = None;
     let mut s = EchoStats {
         ticks: 0,
         first_seq: None,
@@ -280,6 +280,7 @@ fn echo_hold(a: &EchoArgs) -> Result<(), PlantError> {
             *tau = a.kp * (r - q) - a.kd * qd;
         }
         cmd.gripper_cmd = st.gripper_state;
+        cmd.n_joints = st.n_joints; // a plumbing peer: whatever robot the plant has
         cmd.seq = if a.corrupt_seq_at == Some(st.seq) {
             st.seq.wrapping_add(7)
         } else {

@@ -321,10 +321,11 @@ pub struct TfWriter {
 
 impl TfWriter {
     /// For `model` with the wire's joints `wire_joints` (each must be in the model).
-    pub fn new(model: Model, wire_joints: &[&str]) -> Result<TfWriter, String> {
+    pub fn new<S: AsRef<str>>(model: Model, wire_joints: &[S]) -> Result<TfWriter, String> {
         let dof_of_wire = wire_joints
             .iter()
             .map(|n| {
+                let n = n.as_ref();
                 model
                     .joint_index(n)
                     .ok_or_else(|| format!("joint `{n}` is not in the robot description"))

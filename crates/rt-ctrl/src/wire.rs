@@ -7,19 +7,24 @@
 //! pointers, no `usize`, no `bool`), an explicit iceoryx2 `#[type_name]` that both sides use, and
 //! a `layout_version` field that changes whenever the layout does.
 //!
-//! Joint order (N_JOINTS = 15): `torso_joint`, `left_joint_1..7`, `right_joint_1..7`.
-//! Units SI. Wrenches are `[fx, fy, fz, tx, ty, tz]` in the wrist F/T sensor frame
+//! Joints: the robot description's movable joints (revolute, continuous, prismatic) in the
+//! order the URDF lists them, at most [`MAX_JOINTS`]; the arrays carry them in their first
+//! `n_joints` entries (the rest are 0). Both sides read the count and the order from the same
+//! URDF; every state carries `n_joints` and [`joint_names_hash`] so that a plant of another
+//! robot is refused on its first state. For the embedded LWR robot: `torso_joint`,
+//! `left_joint_1..7`, `right_joint_1..7` ([`LWR_JOINT_NAMES`]). Units SI.
+//! Wrenches are `[fx, fy, fz, tx, ty, tz]` in the wrist F/T sensor frame
 //! (`left_ft_sensor` / `right_ft_sensor`): the wrench that the tool side (hand, held part,
 //! environment) exerts on the arm, as a real wrist sensor reads it.
 
 use iceoryx2::prelude::ZeroCopySend;
 
-/// Number of actuated joints: 1 torso + 2 x 7 arm joints.
-pub const N_JOINTS: usize = 15;
+/// Capacity of the joint arrays: the most movable joints a robot description may have.
+pub const MAX_JOINTS: usize = 32;
 /// Number of hands / wrist sensors / grippers (0 = left, 1 = right).
 pub const N_ARMS: usize = 2;
 /// Bumped whenever a field of [`PlantState`] or [`PlantCommand`] changes.
-pub const LAYOUT_VERSION: u64 = 1;
+pub const LAYOUT_VERSION: u64 = 2;
 
 /// iceoryx2 type name of [`PlantState`]; the Python mirror's `type_name()` returns the same.
 pub const STATE_TYPE_NAME: &str = "pbd::PlantState";
@@ -68,16 +73,20 @@ pub struct PlantState {
     pub seq: u64,
     /// [`LAYOUT_VERSION`] of the sender.
     pub layout_version: u64,
+    /// Movable joints of the plant's robot, 1..=[`MAX_JOINTS`].
+    pub n_joints: u64,
+    /// [`joint_names_hash`] of the plant's joint names in wire order.
+    pub joint_names_hash: u64,
     /// Gripper state per hand, [`GRIPPER_OPEN`] or [`GRIPPER_CLOSED`] (grasp weld active).
     pub gripper_state: [u64; N_ARMS],
     /// Simulation (or hardware) time of tick k in seconds.
     pub sim_time: f64,
     /// Joint positions [rad].
-    pub q: [f64; N_JOINTS],
+    pub q: [f64; MAX_JOINTS],
     /// Joint velocities [rad/s].
-    pub qdot: [f64; N_JOINTS],
+    pub qdot: [f64; MAX_JOINTS],
     /// Measured joint torques [N m]: the motor torques applied during the previous tick.
-    pub tau_measured: [f64; N_JOINTS],
+    pub tau_measured: [f64; MAX_JOINTS],
     /// Left wrist wrench [N, N m] in `left_ft_sensor`.
     pub wrench_left: [f64; 6],
     /// Right wrist wrench [N, N m] in `right_ft_sensor`.
@@ -93,12 +102,14 @@ pub struct PlantCommand {
     pub seq: u64,
     /// [`LAYOUT_VERSION`] of the sender.
     pub layout_version: u64,
+    /// Joints the controller commands (the plant's `n_joints`).
+    pub n_joints: u64,
     /// Controller mode, one of [`mode`].
     pub mode: u64,
     /// Gripper command per hand, [`GRIPPER_OPEN`] (release) or [`GRIPPER_CLOSED`] (grasp).
     pub gripper_cmd: [u64; N_ARMS],
     /// Joint torques [N m] (the plant clamps to the effort limits and reports the clamp).
-    pub tau: [f64; N_JOINTS],
+    pub tau: [f64; MAX_JOINTS],
 }
 
 impl Default for PlantState {
@@ -106,14 +117,26 @@ impl Default for PlantState {
         Self {
             seq: 0,
             layout_version: LAYOUT_VERSION,
+            n_joints: 0,
+            joint_names_hash: 0,
             gripper_state: [GRIPPER_OPEN; N_ARMS],
             sim_time: 0.0,
-            q: [0.0; N_JOINTS],
-            qdot: [0.0; N_JOINTS],
-            tau_measured: [0.0; N_JOINTS],
+            q: [0.0; MAX_JOINTS],
+            qdot: [0.0; MAX_JOINTS],
+            tau_measured: [0.0; MAX_JOINTS],
             wrench_left: [0.0; 6],
             wrench_right: [0.0; 6],
         }
+    }
+}
+
+impl PlantState {
+    /// This state with the joint count and [`joint_names_hash`] of the robot whose joints
+    /// are `names` (wire order).
+    pub fn for_robot<S: AsRef<str>>(mut self, names: &[S]) -> Self {
+        self.n_joints = names.len() as u64;
+        self.joint_names_hash = joint_names_hash(names);
+        self
     }
 }
 
@@ -122,9 +145,10 @@ impl Default for PlantCommand {
         Self {
             seq: 0,
             layout_version: LAYOUT_VERSION,
+            n_joints: 0,
             mode: mode::ZERO_TORQUE,
             gripper_cmd: [GRIPPER_OPEN; N_ARMS],
-            tau: [0.0; N_JOINTS],
+            tau: [0.0; MAX_JOINTS],
         }
     }
 }
@@ -177,11 +201,13 @@ pub fn state_layout() -> StructLayout {
         fields: vec![
             field!(PlantState, seq, "u64", 1),
             field!(PlantState, layout_version, "u64", 1),
+            field!(PlantState, n_joints, "u64", 1),
+            field!(PlantState, joint_names_hash, "u64", 1),
             field!(PlantState, gripper_state, "u64", N_ARMS),
             field!(PlantState, sim_time, "f64", 1),
-            field!(PlantState, q, "f64", N_JOINTS),
-            field!(PlantState, qdot, "f64", N_JOINTS),
-            field!(PlantState, tau_measured, "f64", N_JOINTS),
+            field!(PlantState, q, "f64", MAX_JOINTS),
+            field!(PlantState, qdot, "f64", MAX_JOINTS),
+            field!(PlantState, tau_measured, "f64", MAX_JOINTS),
             field!(PlantState, wrench_left, "f64", 6),
             field!(PlantState, wrench_right, "f64", 6),
         ],
@@ -197,9 +223,10 @@ pub fn command_layout() -> StructLayout {
         fields: vec![
             field!(PlantCommand, seq, "u64", 1),
             field!(PlantCommand, layout_version, "u64", 1),
+            field!(PlantCommand, n_joints, "u64", 1),
             field!(PlantCommand, mode, "u64", 1),
             field!(PlantCommand, gripper_cmd, "u64", N_ARMS),
-            field!(PlantCommand, tau, "f64", N_JOINTS),
+            field!(PlantCommand, tau, "f64", MAX_JOINTS),
         ],
     }
 }
@@ -225,13 +252,13 @@ impl StructLayout {
     }
 }
 
-/// `{"layout_version":1,"n_joints":15,"services":{..},"constants":{..},"state":{..},"command":{..}}`,
+/// `{"layout_version":2,"max_joints":32,"joint_names":[LWR names],"services":{..},"constants":{..},"state":{..},"command":{..}}`,
 /// printed by `pbd-ctrl wire-layout`.
 pub fn layout_json() -> String {
     serde_json::json!({
         "layout_version": LAYOUT_VERSION,
-        "n_joints": N_JOINTS,
-        "joint_names": JOINT_NAMES,
+        "max_joints": MAX_JOINTS,
+        "joint_names": LWR_JOINT_NAMES,
         "services": {
             "state": STATE_SERVICE,
             "command": COMMAND_SERVICE,
@@ -253,9 +280,22 @@ pub fn layout_json() -> String {
     .to_string()
 }
 
-/// Joint names in wire order (the plant's `pbd_sim.wire.JOINT_NAMES`, compared by a test through
-/// `pbd-ctrl wire-layout`).
-pub const JOINT_NAMES: [&str; N_JOINTS] = [
+/// FNV-1a (64 bit) over each name's UTF-8 bytes followed by a 0 byte, in wire order: the
+/// fingerprint of a joint list that states carry (`pbd_sim.wire.joint_names_hash`).
+pub fn joint_names_hash<S: AsRef<str>>(names: &[S]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for name in names {
+        for b in name.as_ref().bytes().chain(std::iter::once(0)) {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
+}
+
+/// Joint names in wire order of the embedded robot `bimanual_lwr4` (the order its URDF lists
+/// them; compared with the plant's by a test through `pbd-ctrl wire-layout`).
+pub const LWR_JOINT_NAMES: [&str; 15] = [
     "torso_joint",
     "left_joint_1",
     "left_joint_2",
@@ -300,9 +340,9 @@ mod tests {
     fn sizes_are_the_documented_ones() {
         assert_eq!(
             core::mem::size_of::<PlantState>(),
-            8 * (4 + 1 + 3 * N_JOINTS + 12)
+            8 * (6 + 1 + 3 * MAX_JOINTS + 12)
         );
-        assert_eq!(core::mem::size_of::<PlantCommand>(), 8 * (5 + N_JOINTS));
+        assert_eq!(core::mem::size_of::<PlantCommand>(), 8 * (6 + MAX_JOINTS));
     }
 
     #[test]
@@ -321,9 +361,20 @@ mod tests {
     #[test]
     fn layout_json_is_well_formed() {
         let j: serde_json::Value = serde_json::from_str(&layout_json()).unwrap();
-        assert_eq!(j["layout_version"], 1);
+        assert_eq!(j["layout_version"], 2);
         assert_eq!(j["joint_names"][15 - 1], "right_joint_7");
         let fields = j["state"]["fields"].as_array().unwrap();
         assert!(fields.iter().any(|f| f["name"] == "wrench_right"));
+    }
+
+    #[test]
+    fn joint_names_hash_is_fnv_1a_over_nul_terminated_names() {
+        // FNV-1a of the bytes "a\0" and "a\0b\0", computed by hand from the offset basis and
+        // the prime
+        let step = |h: u64, b: u8| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3);
+        let a0 = step(step(0xcbf2_9ce4_8422_2325, b'a'), 0);
+        assert_eq!(joint_names_hash(&["a"]), a0);
+        assert_eq!(joint_names_hash(&["a", "b"]), step(step(a0, b'b'), 0));
+        assert_ne!(joint_names_hash(&["ab"]), joint_names_hash(&["a", "b"]));
     }
 }

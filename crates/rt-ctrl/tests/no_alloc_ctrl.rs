@@ -13,7 +13,7 @@ use pbd_rt_ctrl::ipc::{IceoryxPlant, IpcSettings, PlantPort};
 use pbd_rt_ctrl::logger::{EventSample, Logger, Record, ReferenceSample};
 use pbd_rt_ctrl::plant::Plant;
 use pbd_rt_ctrl::stats::Histogram;
-use pbd_rt_ctrl::wire::{PlantCommand, PlantState};
+use pbd_rt_ctrl::wire::{PlantCommand, PlantState, MAX_JOINTS};
 
 mod common;
 use common::{counted, Counting};
@@ -72,11 +72,12 @@ fn controller_tick_and_loop_pieces_do_not_allocate() {
     let mut plant = IceoryxPlant::connect(&IpcSettings::default().prefix(&prefix)).unwrap();
     let mut port =
         PlantPort::connect(&IpcSettings::default().prefix(&prefix).node_name("p")).unwrap();
-    let q0 = pbd_rt_ctrl::config::DEFAULT_HOME;
+    let home = pbd_rt_ctrl::config::DEFAULT_HOME;
+    let q0: [f64; MAX_JOINTS] = std::array::from_fn(|i| home.get(i).copied().unwrap_or(0.0));
     let mut st = PlantState {
         q: q0,
         gripper_state: [1, 1],
-        ..PlantState::default()
+        ..PlantState::default().for_robot(&pbd_rt_ctrl::controller::WIRE_JOINTS)
     };
     let mut got = PlantState::default();
     let mut cmd = PlantCommand::default();

@@ -12,7 +12,7 @@ use pbd_learn::Skill;
 use pbd_rt_ctrl::config::Config;
 use pbd_rt_ctrl::controller::{Controller, ControllerError, Events, DEFAULT_URDF, WIRE_JOINTS};
 use pbd_rt_ctrl::logger::{EventKind, ReferenceSample};
-use pbd_rt_ctrl::wire::{PlantCommand, N_JOINTS};
+use pbd_rt_ctrl::wire::{PlantCommand, MAX_JOINTS};
 
 mod common;
 use common::{counted, repo, Counting, MiniPlant, DT};
@@ -64,7 +64,7 @@ struct Run {
 fn run(
     ctrl: &mut Controller,
     model: &Model,
-    q0: &[f64; N_JOINTS],
+    q0: &[f64; MAX_JOINTS],
     ticks: usize,
     mut every: impl FnMut(usize, &mut Controller, &mut Events),
 ) -> Run {
@@ -73,7 +73,7 @@ fn run(
         .map(|n| model.joint_index(n).unwrap())
         .collect();
     let mut q = vec![0.0; model.nv()];
-    for i in 0..N_JOINTS {
+    for i in 0..perm.len() {
         q[perm[i]] = q0[i];
     }
     let mut plant = MiniPlant {
@@ -108,15 +108,13 @@ fn run(
     }
 }
 
-fn start_q(skill: &Skill) -> [f64; N_JOINTS] {
+fn start_q(skill: &Skill) -> [f64; MAX_JOINTS] {
     let ic = &skill.initial_configuration;
     std::array::from_fn(|i| {
-        let k = ic
-            .joint_names
-            .iter()
-            .position(|n| n == WIRE_JOINTS[i])
-            .unwrap();
-        ic.q[k]
+        WIRE_JOINTS.get(i).map_or(0.0, |w| {
+            let k = ic.joint_names.iter().position(|n| n == w).unwrap();
+            ic.q[k]
+        })
     })
 }
 

@@ -4,10 +4,10 @@
 //! safe hold with finite torques, which a mode that faults on every tick cannot leave.
 
 use pbd_dualarm::{Data, Model};
-use pbd_rt_ctrl::config::{Config, Mode};
+use pbd_rt_ctrl::config::{Config, Mode, DEFAULT_HOME};
 use pbd_rt_ctrl::controller::{Controller, Events, DEFAULT_URDF, WIRE_JOINTS};
 use pbd_rt_ctrl::logger::{EventKind, ReferenceSample};
-use pbd_rt_ctrl::wire::{mode, PlantCommand, N_JOINTS};
+use pbd_rt_ctrl::wire::{mode, PlantCommand, MAX_JOINTS};
 
 mod common;
 use common::MiniPlant;
@@ -48,13 +48,13 @@ fn non_finite_or_out_of_range_settings_are_refused_naming_them() {
     }
 }
 
-fn plant(model: &Model, q: &[f64; N_JOINTS]) -> MiniPlant {
+fn plant(model: &Model, q: &[f64; MAX_JOINTS]) -> MiniPlant {
     let perm: Vec<usize> = WIRE_JOINTS
         .iter()
         .map(|n| model.joint_index(n).unwrap())
         .collect();
     let mut mq = vec![0.0; model.nv()];
-    for i in 0..N_JOINTS {
+    for i in 0..perm.len() {
         mq[perm[i]] = q[i];
     }
     MiniPlant {
@@ -84,7 +84,8 @@ fn a_non_finite_torque_is_never_sent_and_latches_safe_hold() {
     good.payload.left_mass = 0.0;
     let mut ctrl = Controller::new(&bad).unwrap();
     let mut healthy = Controller::new(&good).unwrap();
-    let home: [f64; N_JOINTS] = std::array::from_fn(|i| bad.gains.home[i]);
+    let home: [f64; MAX_JOINTS] =
+        std::array::from_fn(|i| DEFAULT_HOME.get(i).copied().unwrap_or(0.0));
     let p = plant(&model, &home);
     let (first, cmd) = run(&mut ctrl, &p, 0, 100);
     let faults: Vec<_> = first
@@ -105,7 +106,7 @@ fn a_non_finite_torque_is_never_sent_and_latches_safe_hold() {
     let (_, reference) = run(&mut healthy, &p, 100, 1);
     let gravity = reference.tau.iter().map(|t| t.abs()).fold(0.0, f64::max);
     assert!(gravity > 1.0, "gravity compensation {gravity}");
-    for i in 0..N_JOINTS {
+    for i in 0..MAX_JOINTS {
         assert!(
             (held.tau[i] - reference.tau[i]).abs() < 1e-9,
             "joint {i}: {} vs {}",
@@ -148,4 +149,47 @@ fn run(
         events.clear();
     }
     (got, cmd)
+}
+
+/// A state of another robot (another joint count, or the same count with other names) is a
+/// bad state: event `BadState` with `500 + n`, safe hold on the same tick, no torques beyond
+/// the hold; the controller's own robot is accepted.
+#[test]
+fn a_state_of_another_robot_is_refused() {
+    let model = Model::from_urdf_str(DEFAULT_URDF, "left_tcp", "right_tcp")
+        .unwrap()
+        .with_armature(0.01)
+        .unwrap();
+    let cfg = Config {
+        mode: Mode::Hold,
+        ..Config::default()
+    };
+    let home: [f64; MAX_JOINTS] =
+        std::array::from_fn(|i| DEFAULT_HOME.get(i).copied().unwrap_or(0.0));
+    let p = plant(&model, &home);
+    let fewer = &WIRE_JOINTS[..12];
+    let mut reordered = WIRE_JOINTS;
+    reordered.swap(1, 8); // left_joint_1 <-> right_joint_1: same count, other order
+    for names in [fewer, &reordered[..]] {
+        let mut ctrl = Controller::new(&cfg).unwrap();
+        let st = p.state(0).for_robot(names);
+        let (mut cmd, mut reference, mut events) = (
+            PlantCommand::default(),
+            ReferenceSample::default(),
+            Events::default(),
+        );
+        assert!(!ctrl.same_robot(&st));
+        ctrl.tick(&st, &mut cmd, &mut reference, &mut events);
+        let got: Vec<_> = events.iter().collect();
+        let want_n = st.n_joints as f64;
+        assert!(
+            got.contains(&(EventKind::BadState, 500.0 + want_n)),
+            "{got:?}"
+        );
+        assert!(got.iter().any(|e| e.0 == EventKind::SafeHold) && ctrl.in_safe_hold());
+        assert_eq!(cmd.mode, mode::HOLD);
+    }
+    let ctrl = Controller::new(&cfg).unwrap();
+    assert!(ctrl.same_robot(&p.state(0)));
+    assert_eq!(ctrl.wire_joint_names(), WIRE_JOINTS);
 }

@@ -10,9 +10,7 @@ use pbd_dualarm::{Reference, Vector12};
 use super::robot::Robot;
 use super::{Events, Player};
 use crate::logger::ReferenceSample;
-use crate::wire::{PlantState, N_JOINTS};
-
-use super::WIRE_JOINTS;
+use crate::wire::{PlantState, MAX_JOINTS};
 
 /// A gripper command of a skill, given when the DMP phase reaches `phase` (eq. 10).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -29,7 +27,7 @@ pub struct GripperStep {
 pub struct PosturePath {
     /// Decreasing phases.
     pub phases: Vec<f64>,
-    pub q: Vec<[f64; N_JOINTS]>,
+    pub q: Vec<[f64; MAX_JOINTS]>,
     /// The largest speed scale `nu` at each sample ([`PosturePath::limit_speed`]); empty:
     /// unlimited.
     pub speed_limit: Vec<f64>,
@@ -59,9 +57,9 @@ impl PosturePath {
     }
 
     /// The posture at phase `x` (linear between the samples, held beyond them) into `out`.
-    pub(super) fn at(&self, x: f64, out: &mut [f64; N_JOINTS]) {
+    pub(super) fn at(&self, x: f64, out: &mut [f64; MAX_JOINTS]) {
         if let Some((a, b, u)) = self.locate(x) {
-            for i in 0..N_JOINTS {
+            for i in 0..MAX_JOINTS {
                 out[i] = self.q[a][i] + (self.q[b][i] - self.q[a][i]) * u;
             }
         }
@@ -88,7 +86,7 @@ impl PosturePath {
         &mut self,
         tau: f64,
         alpha_x: f64,
-        v_max: &[f64; N_JOINTS],
+        v_max: &[f64; MAX_JOINTS],
         fraction: f64,
     ) {
         let n = self.phases.len();
@@ -100,7 +98,7 @@ impl PosturePath {
         let stretch: Vec<f64> = (0..n - 1)
             .map(|k| {
                 let dt = time(self.phases[k + 1]) - time(self.phases[k]);
-                (0..N_JOINTS)
+                (0..MAX_JOINTS)
                     .map(|j| {
                         let dq = (self.q[k + 1][j] - self.q[k][j]).abs();
                         if dq > 0.0 {
@@ -130,15 +128,18 @@ impl PosturePath {
     }
 }
 
-/// A skill's posture path in wire order (empty when the skill has none).
-pub(super) fn posture_path(
+/// A skill's posture path in the order of the `wire` joint names (empty when the skill has
+/// none).
+pub(super) fn posture_path<S: AsRef<str>>(
     ic: &pbd_learn::skill::InitialConfiguration,
+    wire: &[S],
 ) -> Result<PosturePath, String> {
     if ic.posture.is_empty() {
         return Ok(PosturePath::default());
     }
-    let index: Vec<usize> = WIRE_JOINTS
+    let index: Vec<usize> = wire
         .iter()
+        .map(AsRef::as_ref)
         .map(|w| {
             ic.joint_names.iter().position(|n| n == w).ok_or_else(|| {
                 format!(
@@ -167,14 +168,18 @@ pub(super) fn posture_path(
         q: ic
             .posture
             .iter()
-            .map(|r| std::array::from_fn(|i| r[index[i]]))
+            .map(|r| std::array::from_fn(|i| index.get(i).map_or(0.0, |&k| r[k])))
             .collect(),
     })
 }
 
 /// The reference of a `[dmp] path`: a skill file (`pbd-learn`, format `pbd-skill`: its `dmp`,
-/// its gripper events and its posture path) or a bare `BimanualDmp` JSON (`pbd-dmp`, neither).
-pub fn reference_dmp(text: &str) -> Result<(BimanualDmp, Vec<GripperStep>, PosturePath), String> {
+/// its gripper events and its posture path, in the order of the `wire` joint names) or a bare
+/// `BimanualDmp` JSON (`pbd-dmp`, neither).
+pub fn reference_dmp<S: AsRef<str>>(
+    text: &str,
+    wire: &[S],
+) -> Result<(BimanualDmp, Vec<GripperStep>, PosturePath), String> {
     let format = serde_json::from_str::<serde_json::Value>(text)
         .map_err(|e| e.to_string())?
         .get("format")
@@ -188,7 +193,7 @@ pub fn reference_dmp(text: &str) -> Result<(BimanualDmp, Vec<GripperStep>, Postu
     }
     let skill = pbd_learn::Skill::from_json(text).map_err(|e| e.to_string())?;
     let steps = gripper_steps(&skill)?;
-    let posture = posture_path(&skill.initial_configuration)?;
+    let posture = posture_path(&skill.initial_configuration, wire)?;
     Ok((skill.dmp, steps, posture))
 }
 

@@ -56,7 +56,7 @@ use pbd_dualarm::{ControlGains, Model};
 
 use crate::config::{Config, Mode};
 use crate::logger::{EventKind, ReferenceSample};
-use crate::wire::{mode, PlantCommand, PlantState, GRIPPER_OPEN, LAYOUT_VERSION, N_JOINTS};
+use crate::wire::{mode, PlantCommand, PlantState, GRIPPER_OPEN, LAYOUT_VERSION, MAX_JOINTS};
 
 mod dmp;
 mod play;
@@ -89,8 +89,8 @@ pub trait Player {
 /// The robot model the controller uses when the configuration names none.
 pub use pbd_learn::embedded::DEFAULT_URDF;
 
-/// Joint names in wire order.
-pub use crate::wire::JOINT_NAMES as WIRE_JOINTS;
+/// Joint names in wire order of the embedded robot.
+pub use crate::wire::LWR_JOINT_NAMES as WIRE_JOINTS;
 
 /// Setting up the controller failed.
 #[derive(Debug, thiserror::Error)]
@@ -106,9 +106,16 @@ pub enum ControllerError {
         /// What is wrong.
         detail: String,
     },
-    /// The model lacks a joint of the wire contract.
-    #[error("robot model has no joint {0:?} (wire joint order)")]
-    MissingJoint(&'static str),
+    /// A joint vector of the configuration does not have one entry per joint of the robot.
+    #[error("{what}: {len} joint positions given, the robot has {n} joints")]
+    JointCount {
+        /// The setting.
+        what: String,
+        /// Its length.
+        len: usize,
+        /// The robot's joint count.
+        n: usize,
+    },
     /// Teach mode could not be set up.
     #[error(transparent)]
     Teach(#[from] crate::teach::TeachError),
@@ -168,6 +175,9 @@ pub enum Health {
     BadState(BadField),
     /// Wrong layout version.
     LayoutVersion(u64),
+    /// The plant's robot is not the controller's: its joint count (the value) or its joint
+    /// names differ.
+    WrongRobot(u64),
 }
 
 /// Which field of a plant state the watchdog refused.
@@ -198,12 +208,20 @@ pub fn bad_layout_code(v: u64) -> f64 {
     300.0 + v as f64
 }
 
+/// The `BadState` event's value for a state of another robot with `n` joints: `500 + n`.
+pub fn wrong_robot_code(n: u64) -> f64 {
+    500.0 + n.min(1000) as f64
+}
+
 /// Sequence and range checks of incoming states.
 #[derive(Debug, Clone)]
 pub struct Watchdog {
     expected: Option<u64>,
-    q_lo: [f64; N_JOINTS],
-    q_hi: [f64; N_JOINTS],
+    /// The robot's joint count and [`crate::wire::joint_names_hash`].
+    n: usize,
+    names_hash: u64,
+    q_lo: [f64; MAX_JOINTS],
+    q_hi: [f64; MAX_JOINTS],
     max_qdot: f64,
     /// Consecutive healthy states.
     pub healthy_run: u64,
@@ -216,7 +234,10 @@ impl Watchdog {
         if st.layout_version != LAYOUT_VERSION {
             return Health::LayoutVersion(st.layout_version);
         }
-        for i in 0..N_JOINTS {
+        if st.n_joints != self.n as u64 || st.joint_names_hash != self.names_hash {
+            return Health::WrongRobot(st.n_joints);
+        }
+        for i in 0..self.n {
             let q = st.q[i];
             if !q.is_finite() || q < self.q_lo[i] || q > self.q_hi[i] {
                 return Health::BadState(BadField::Position(i));
@@ -269,7 +290,7 @@ pub struct Controller {
     /// Ticks since the current mode was (re-)entered.
     mode_ticks: u64,
     gripper_init: Option<[u64; 2]>,
-    last_good_q: [f64; N_JOINTS],
+    last_good_q: [f64; MAX_JOINTS],
     have_good_q: bool,
     watchdog: Watchdog,
     /// Torques were saturated on the last tick (joint count).
@@ -278,6 +299,8 @@ pub struct Controller {
     /// What setting up noticed but accepted (e.g. a play skill without refinement data), for
     /// the caller to report.
     pub warnings: Vec<String>,
+    /// The robot's joints in wire order.
+    wire_names: Vec<String>,
 }
 
 impl Controller {
@@ -286,16 +309,25 @@ impl Controller {
         let text = cfg
             .robot_description()
             .map_err(pbd_dualarm::DualArmError::Parse)?;
-        let model = Model::from_urdf_str(&text, "left_tcp", "right_tcp")?
+        let [tool_left, tool_right] = cfg.tool_frames();
+        let model = Model::from_urdf_str(&text, tool_left, tool_right)?
             .with_armature(cfg.gains.armature)?;
-        let mut perm = [0usize; N_JOINTS];
-        let mut effort = [0.0; N_JOINTS];
-        let mut q_lo = [f64::NEG_INFINITY; N_JOINTS];
-        let mut q_hi = [f64::INFINITY; N_JOINTS];
-        for (i, name) in WIRE_JOINTS.iter().enumerate() {
-            let j = model
-                .joint_index(name)
-                .ok_or(ControllerError::MissingJoint(name))?;
+        let n = model.nv();
+        if n > MAX_JOINTS {
+            return Err(ControllerError::Model(
+                pbd_dualarm::DualArmError::InvalidArgument {
+                    what: "model",
+                    reason: format!("has {n} joints, the wire carries at most {MAX_JOINTS}"),
+                },
+            ));
+        }
+        // wire order: the joints as the URDF lists them
+        let wire_names = model.joint_names_in_urdf_order();
+        let mut perm = [0usize; MAX_JOINTS];
+        let mut effort = [0.0; MAX_JOINTS];
+        let mut q_lo = [f64::NEG_INFINITY; MAX_JOINTS];
+        let mut q_hi = [f64::INFINITY; MAX_JOINTS];
+        for (i, &j) in model.urdf_order.iter().enumerate() {
             perm[i] = j;
             let jt = &model.joints[j];
             effort[i] = jt.effort;
@@ -304,13 +336,29 @@ impl Controller {
                 q_hi[i] = jt.upper + cfg.watchdog.joint_limit_margin;
             }
         }
-        if model.nv() != N_JOINTS {
-            return Err(ControllerError::Model(
-                pbd_dualarm::DualArmError::InvalidArgument {
-                    what: "model",
-                    reason: format!("has {} dofs, the wire carries {N_JOINTS}", model.nv()),
-                },
-            ));
+        let lengths = |what: String, len: usize| {
+            if len == n {
+                Ok(())
+            } else {
+                Err(ControllerError::JointCount { what, len, n })
+            }
+        };
+        let home: Vec<f64> = if !cfg.gains.home.is_empty() {
+            lengths("gains.home".into(), cfg.gains.home.len())?;
+            cfg.gains.home.clone()
+        } else if wire_names == crate::wire::LWR_JOINT_NAMES {
+            crate::config::DEFAULT_HOME.to_vec()
+        } else {
+            return Err(ControllerError::JointCount {
+                what: "gains.home (no default for this robot)".into(),
+                len: 0,
+                n,
+            });
+        };
+        for (i, s) in cfg.script.iter().enumerate() {
+            if let Some(p) = &s.posture {
+                lengths(format!("script[{i}].posture"), p.len())?;
+            }
         }
         let damping = pbd_dualarm::Damping::Ratio(cfg.gains.damping_ratio);
         let schedule =
@@ -328,7 +376,7 @@ impl Controller {
             };
             let text = crate::config::read_input(std::path::Path::new(&cfg.dmp.path))
                 .map_err(|e| err(e.to_string()))?;
-            let (d, steps, posture) = reference_dmp(&text).map_err(err)?;
+            let (d, steps, posture) = reference_dmp(&text, &wire_names).map_err(err)?;
             Some(dmp::Dmp::new(d, steps, posture, cfg.dmp.nu))
         };
         let teach = if cfg.teach.skill.is_empty() {
@@ -360,7 +408,7 @@ impl Controller {
             };
             let text = crate::config::read_input(std::path::Path::new(&cfg.play.skill))
                 .map_err(|e| err(e.to_string()))?;
-            let (skill, w) = play::PlaySkill::from_json(&text).map_err(err)?;
+            let (skill, w) = play::PlaySkill::from_json(&text, &wire_names).map_err(err)?;
             warnings.extend(
                 w.into_iter()
                     .map(|w| format!("play skill {}: {w}", cfg.play.skill)),
@@ -380,8 +428,8 @@ impl Controller {
             [Ok(l), Ok(r)] => [l, r],
             [Err(e), _] | [_, Err(e)] => return Err(ControllerError::Model(e)),
         };
-        let mut home = [0.0; N_JOINTS];
-        home.copy_from_slice(&cfg.gains.home);
+        let mut home_q = [0.0; MAX_JOINTS];
+        home_q[..n].copy_from_slice(&home);
         let p = &cfg.payload;
         let robot = Robot::new(
             model,
@@ -408,7 +456,7 @@ impl Controller {
                     cfg.gains.joint_kp,
                     cfg.gains.joint_kd,
                     cfg.gains.joint_move_time,
-                    home,
+                    home_q,
                 ),
                 cartesian: simple::Cartesian::default(),
                 script: script::Script::new(cfg.script.clone()),
@@ -422,10 +470,12 @@ impl Controller {
             recover_ticks: cfg.watchdog.recover_ticks,
             mode_ticks: 0,
             gripper_init: cfg.gripper,
-            last_good_q: [0.0; N_JOINTS],
+            last_good_q: [0.0; MAX_JOINTS],
             have_good_q: false,
             watchdog: Watchdog {
                 expected: None,
+                n,
+                names_hash: crate::wire::joint_names_hash(&wire_names),
                 q_lo,
                 q_hi,
                 max_qdot: cfg.watchdog.max_abs_qdot,
@@ -434,7 +484,18 @@ impl Controller {
             saturated: 0,
             started: false,
             warnings,
+            wire_names,
         })
+    }
+
+    /// The robot's joints in wire order (the URDF's movable joints as it lists them).
+    pub fn wire_joint_names(&self) -> &[String] {
+        &self.wire_names
+    }
+
+    /// Whether `st` comes from a plant of this robot (its joint count and names).
+    pub fn same_robot(&self, st: &PlantState) -> bool {
+        st.n_joints == self.watchdog.n as u64 && st.joint_names_hash == self.watchdog.names_hash
     }
 
     /// The commanded mode (what runs when not in safe hold).
@@ -593,7 +654,7 @@ impl Controller {
     /// task force; without the payloads, then damping alone, when that is not finite.
     fn safe_hold_torques(&mut self, st: &PlantState) {
         let qd = st.qdot.map(|v| if v.is_finite() { v } else { 0.0 });
-        let finite = |t: &[f64; N_JOINTS]| t.iter().all(|v| v.is_finite());
+        let finite = |t: &[f64; MAX_JOINTS]| t.iter().all(|v| v.is_finite());
         if self.have_good_q {
             let q = self.last_good_q;
             self.robot.hold(&q, &qd, st.gripper_state);
@@ -653,9 +714,14 @@ impl Controller {
                 events.push(EventKind::BadState, bad_layout_code(v));
                 self.enter_safe_hold(events);
             }
+            Health::WrongRobot(n) => {
+                events.push(EventKind::BadState, wrong_robot_code(n));
+                self.enter_safe_hold(events);
+            }
         }
         cmd.seq = st.seq;
         cmd.layout_version = LAYOUT_VERSION;
+        cmd.n_joints = self.robot.n as u64;
         reference.seq = st.seq;
         reference.sim_time = if st.sim_time.is_finite() {
             st.sim_time
@@ -704,7 +770,7 @@ impl Controller {
         }
         // saturate to the effort limits and report
         let mut sat = 0;
-        for i in 0..N_JOINTS {
+        for i in 0..self.robot.n {
             let lim = self.robot.effort[i];
             let t = self.robot.tau[i];
             // finite: checked above (safe hold's last fallback is damping of a finite speed)

@@ -24,10 +24,10 @@ use super::dmp::{
 };
 use super::robot::{DampingSchedule, OwnLaw, Robot};
 use super::simple::Joint;
-use super::{Events, Player, WIRE_JOINTS};
+use super::{Events, Player};
 use crate::config::{PlayConfig, NU_SCALE_MAX};
 use crate::logger::{EventKind, ReferenceSample};
-use crate::wire::{PlantState, N_JOINTS};
+use crate::wire::{PlantState, MAX_JOINTS};
 
 /// The positional axes of the extended task `[p_a, w_a, p_r, w_r]` (what eq. 34 adapts).
 const POSITION_AXES: [usize; 6] = [0, 1, 2, 6, 7, 8];
@@ -38,7 +38,7 @@ pub struct PlaySkill {
     gripper: Vec<GripperStep>,
     posture: PosturePath,
     /// The skill's initial configuration, wire order.
-    start_q: [f64; N_JOINTS],
+    start_q: [f64; MAX_JOINTS],
     nu: Option<PhaseSignal>,
     stiffness: Option<PhaseSignal>,
     force: Option<PhaseSignal>,
@@ -46,12 +46,17 @@ pub struct PlaySkill {
 }
 
 impl PlaySkill {
-    /// Reads a skill file's text; `Err` names what is wrong (a skill for another robot: the
-    /// joints that differ). Also returns warnings (missing refinement data).
-    pub fn from_json(text: &str) -> Result<(PlaySkill, Vec<String>), String> {
+    /// Reads a skill file's text for the robot whose joints are `wire` (wire order); `Err`
+    /// names what is wrong (a skill for another robot: the joints that differ). Also returns
+    /// warnings (missing refinement data).
+    pub fn from_json<S: AsRef<str>>(
+        text: &str,
+        wire: &[S],
+    ) -> Result<(PlaySkill, Vec<String>), String> {
         let skill = Skill::from_json(text).map_err(|e| e.to_string())?;
         let ic = &skill.initial_configuration;
-        let missing: Vec<&str> = WIRE_JOINTS
+        let wire: Vec<&str> = wire.iter().map(AsRef::as_ref).collect();
+        let missing: Vec<&str> = wire
             .iter()
             .copied()
             .filter(|w| !ic.joint_names.iter().any(|n| n == w))
@@ -60,7 +65,7 @@ impl PlaySkill {
             .joint_names
             .iter()
             .map(String::as_str)
-            .filter(|n| !WIRE_JOINTS.contains(n))
+            .filter(|n| !wire.contains(n))
             .collect();
         if !missing.is_empty() || !extra.is_empty() {
             return Err(format!(
@@ -69,8 +74,10 @@ impl PlaySkill {
             ));
         }
         // `Skill::from_json` checked the lengths of `q` and the dimensions of the profiles
-        let start_q: [f64; N_JOINTS] = std::array::from_fn(|i| {
-            let k = ic.joint_names.iter().position(|n| n == WIRE_JOINTS[i]);
+        let start_q: [f64; MAX_JOINTS] = std::array::from_fn(|i| {
+            let k = wire
+                .get(i)
+                .and_then(|w| ic.joint_names.iter().position(|n| n == w));
             k.map_or(0.0, |k| ic.q[k])
         });
         let r = &skill.refinement;
@@ -102,7 +109,7 @@ impl PlaySkill {
         Ok((
             PlaySkill {
                 gripper: gripper_steps(&skill)?,
-                posture: posture_path(ic)?,
+                posture: posture_path(ic, &wire)?,
                 start_q,
                 nu: r.nu.clone(),
                 stiffness: r.stiffness.clone(),
@@ -206,10 +213,10 @@ impl Play {
             .filter_map(|s| s.as_ref().map(PhaseSignal::n_basis))
             .max()
             .unwrap_or(0);
-        let v_max: [f64; N_JOINTS] = std::array::from_fn(|i| {
-            model
-                .joint_index(WIRE_JOINTS[i])
-                .map_or(f64::INFINITY, |k| model.joints[k].velocity)
+        let wire = &model.urdf_order;
+        let v_max: [f64; MAX_JOINTS] = std::array::from_fn(|i| {
+            wire.get(i)
+                .map_or(f64::INFINITY, |&k| model.joints[k].velocity)
         });
         let (tau, alpha_x) = (skill.dmp.tau(), skill.dmp.settings().alpha_x);
         skill
@@ -376,7 +383,7 @@ impl Player for Play {
     fn enter(&mut self, robot: &mut Robot, st: &PlantState) {
         match self.status.stage {
             Stage::Move | Stage::Settle => {
-                let span = (0..N_JOINTS)
+                let span = (0..robot.n)
                     .map(|i| (self.skill.start_q[i] - st.q[i]).abs())
                     .fold(0.0, f64::max);
                 // a minimum-jerk move peaks at 15/8 of its mean speed

@@ -10,7 +10,7 @@ use pbd_dualarm::{
 };
 
 use crate::logger::ReferenceSample;
-use crate::wire::{PlantState, GRIPPER_CLOSED, N_JOINTS};
+use crate::wire::{PlantState, GRIPPER_CLOSED, MAX_JOINTS};
 
 /// The modal damping of eq. 29 on the task-space inertia `Lambda(q)` ([`Damping::Ratio`])
 /// designed every `every` ticks and kept as a fixed matrix in between: the design (an
@@ -71,14 +71,16 @@ pub struct Robot {
     pub damping: DampingSchedule,
     /// Loop period [s].
     pub dt: f64,
-    /// wire index -> model dof index
-    pub perm: [usize; N_JOINTS],
+    /// Joints of the robot (the model's dofs, the first `n` entries of the wire arrays).
+    pub n: usize,
+    /// wire index -> model dof index (the first `n` entries)
+    pub perm: [usize; MAX_JOINTS],
     /// URDF effort limits (wire order).
-    pub effort: [f64; N_JOINTS],
+    pub effort: [f64; MAX_JOINTS],
     /// Joint damping of hold and safe hold [N m s/rad].
     pub hold_kd: f64,
     /// Null-space posture target (wire order) and its gain.
-    pub null_q: [f64; N_JOINTS],
+    pub null_q: [f64; MAX_JOINTS],
     pub k_posture: f64,
     /// Null-space joint-limit avoidance near the limits (added to the posture pull): gain
     /// [1/s] and band [rad].
@@ -90,16 +92,16 @@ pub struct Robot {
     /// Model frames of the wrist F/T sensors (left, right).
     pub sensors: [usize; 2],
     /// Commanded torques (wire order), before saturation.
-    pub tau: [f64; N_JOINTS],
+    pub tau: [f64; MAX_JOINTS],
     /// Joint speeds above which the velocity brake of the Cartesian law acts (wire order,
     /// `gains.velocity_guard` times the URDF velocity limits) [rad/s].
-    pub velocity_guard: [f64; N_JOINTS],
+    pub velocity_guard: [f64; MAX_JOINTS],
     /// The brake also caps the speed towards a URDF limit at the distance to it over this
     /// time [s] (0: off; `gains.limit_brake_s`).
     pub limit_brake_s: f64,
     /// URDF position limits (wire order; infinite for an unlimited joint) [rad or m].
-    pub lower: [f64; N_JOINTS],
-    pub upper: [f64; N_JOINTS],
+    pub lower: [f64; MAX_JOINTS],
+    pub upper: [f64; MAX_JOINTS],
     /// Ticks on which the brake acted on some joint (the run summary's `velocity_braked`).
     pub velocity_braked: u64,
     // state and scratch in model order
@@ -117,8 +119,8 @@ impl Robot {
         gains: ControlGains,
         damping: DampingSchedule,
         dt: f64,
-        perm: [usize; N_JOINTS],
-        effort: [f64; N_JOINTS],
+        perm: [usize; MAX_JOINTS],
+        effort: [f64; MAX_JOINTS],
         hold_kd: f64,
         k_posture: f64,
         payload_mass: [f64; 2],
@@ -129,23 +131,16 @@ impl Robot {
         limit_brake_s: f64,
     ) -> Self {
         let n = model.nv();
-        let guard = std::array::from_fn(|i| velocity_guard * model.joints[perm[i]].velocity);
-        let joint = |i: usize| &model.joints[perm[i]];
-        let lower = std::array::from_fn(|i| {
-            let j = joint(i);
-            if j.limited {
-                j.lower
-            } else {
-                f64::NEG_INFINITY
-            }
+        // entries past `n` are never read: the guard 0, the limits unbounded
+        let joint = |i: usize| (i < n).then(|| &model.joints[perm[i]]);
+        let guard = std::array::from_fn(|i| joint(i).map_or(0.0, |j| velocity_guard * j.velocity));
+        let lower = std::array::from_fn(|i| match joint(i) {
+            Some(j) if j.limited => j.lower,
+            _ => f64::NEG_INFINITY,
         });
-        let upper = std::array::from_fn(|i| {
-            let j = joint(i);
-            if j.limited {
-                j.upper
-            } else {
-                f64::INFINITY
-            }
+        let upper = std::array::from_fn(|i| match joint(i) {
+            Some(j) if j.limited => j.upper,
+            _ => f64::INFINITY,
         });
         Robot {
             data: Data::new(&model),
@@ -153,10 +148,11 @@ impl Robot {
             gains,
             damping,
             dt,
+            n,
             perm,
             effort,
             hold_kd,
-            null_q: [0.0; N_JOINTS],
+            null_q: [0.0; MAX_JOINTS],
             k_posture,
             k_limit,
             limit_margin,
@@ -164,7 +160,7 @@ impl Robot {
             payload_mass,
             payload_com,
             sensors,
-            tau: [0.0; N_JOINTS],
+            tau: [0.0; MAX_JOINTS],
             velocity_guard: guard,
             limit_brake_s,
             lower,
@@ -179,8 +175,8 @@ impl Robot {
     }
 
     /// Loads a state (wire order) into the model-order buffers.
-    pub fn load_state(&mut self, q: &[f64; N_JOINTS], qd: &[f64; N_JOINTS]) {
-        for i in 0..N_JOINTS {
+    pub fn load_state(&mut self, q: &[f64; MAX_JOINTS], qd: &[f64; MAX_JOINTS]) {
+        for i in 0..self.n {
             self.q[self.perm[i]] = q[i];
             self.qd[self.perm[i]] = qd[i];
         }
@@ -197,7 +193,7 @@ impl Robot {
     pub fn compensation(&mut self, gripper: [u64; 2]) {
         self.kinematics();
         let _ = gravity_torques(&self.model, &mut self.data, &self.q);
-        for i in 0..N_JOINTS {
+        for i in 0..self.n {
             self.tau[i] = self.data.gravity[self.perm[i]];
         }
         self.add_payload(gripper);
@@ -216,7 +212,7 @@ impl Robot {
             let f = Vector3::new(0.0, 0.0, m * 9.81);
             let mom = r.cross(&f);
             let j = &self.data.coop.j_tcp;
-            for i in 0..N_JOINTS {
+            for i in 0..self.n {
                 let c = self.perm[i];
                 let mut acc = 0.0;
                 for k in 0..3 {
@@ -265,7 +261,7 @@ impl Robot {
     /// the task asks (the task lags instead).
     fn brake_velocity(&mut self, st: &PlantState) {
         let mut braked = false;
-        for i in 0..N_JOINTS {
+        for i in 0..self.n {
             let mut guard = self.velocity_guard[i];
             if self.limit_brake_s > 0.0 {
                 let room = if st.qdot[i] > 0.0 {
@@ -287,10 +283,10 @@ impl Robot {
     }
 
     /// Gravity (and payload) compensation at `q` plus joint damping: hold and safe hold.
-    pub fn hold(&mut self, q: &[f64; N_JOINTS], qdot: &[f64; N_JOINTS], gripper: [u64; 2]) {
+    pub fn hold(&mut self, q: &[f64; MAX_JOINTS], qdot: &[f64; MAX_JOINTS], gripper: [u64; 2]) {
         self.load_state(q, qdot);
         self.compensation(gripper);
-        for i in 0..N_JOINTS {
+        for i in 0..self.n {
             self.tau[i] -= self.hold_kd * qdot[i];
         }
     }
@@ -323,7 +319,7 @@ impl Robot {
             self.limit_margin,
             &mut self.qd_limit,
         );
-        for i in 0..N_JOINTS {
+        for i in 0..self.n {
             let c = self.perm[i];
             self.qd0[c] = k_posture * (self.null_q[i] - st.q[i]) + self.qd_limit[c];
         }
@@ -341,7 +337,7 @@ impl Robot {
             return false;
         }
         schedule.after(gains, &self.data);
-        for i in 0..N_JOINTS {
+        for i in 0..self.n {
             self.tau[i] = self.data.control.tau_raw[self.perm[i]];
         }
         for i in 0..12 {
@@ -378,8 +374,11 @@ mod tests {
             .unwrap()
             .with_armature(0.01)
             .unwrap();
-        let perm: [usize; N_JOINTS] =
-            std::array::from_fn(|i| model.joint_index(WIRE_JOINTS[i]).unwrap());
+        let perm: [usize; MAX_JOINTS] = std::array::from_fn(|i| {
+            WIRE_JOINTS
+                .get(i)
+                .map_or(0, |name| model.joint_index(name).unwrap())
+        });
         let gains = ControlGains::diagonal(&model, 1000.0, 60.0, 10.0);
         let dt = 5e-4;
         let mut robot = Robot::new(
@@ -388,7 +387,7 @@ mod tests {
             DampingSchedule::new(1.0, 1),
             dt,
             perm,
-            [100.0; N_JOINTS],
+            [100.0; MAX_JOINTS],
             2.0,
             2.0,
             [0.0; 2],
@@ -398,9 +397,9 @@ mod tests {
             (0.0, 0.15),
             0.1,
         );
-        let q = [0.3; N_JOINTS];
+        let q = [0.3; MAX_JOINTS];
         let mut model_q = vec![0.0; robot.model.nv()];
-        for i in 0..N_JOINTS {
+        for i in 0..WIRE_JOINTS.len() {
             model_q[perm[i]] = q[i];
         }
         pbd_dualarm::crba(&robot.model, &mut robot.data, &model_q).unwrap();
@@ -416,7 +415,7 @@ mod tests {
         // joint 6 (left_joint_6) 1.5 times over its limit, backwards; joint 3 below its guard
         st.qdot[6] = -1.5 * limit(6);
         st.qdot[3] = 0.8 * limit(3);
-        robot.tau = [0.0; N_JOINTS];
+        robot.tau = [0.0; MAX_JOINTS];
         robot.brake_velocity(&st);
         let h = robot.data.mass_matrix[(perm[6], perm[6])];
         let want = 0.3 * h / dt * (1.5 - 0.85) * limit(6);
@@ -433,19 +432,19 @@ mod tests {
         assert_eq!(robot.velocity_braked, 1);
         // below every guard: nothing, and the count stays
         st.qdot[6] = 0.84 * limit(6);
-        robot.tau = [0.0; N_JOINTS];
+        robot.tau = [0.0; MAX_JOINTS];
         robot.brake_velocity(&st);
-        assert_eq!(robot.tau, [0.0; N_JOINTS]);
+        assert_eq!(robot.tau, [0.0; MAX_JOINTS]);
         assert_eq!(robot.velocity_braked, 1);
 
         // 0.05 rad above the lower limit of joint 2 and moving down at 1 rad/s: the guard is
         // 0.05 / limit_brake_s = 0.5 rad/s; moving up (away) it is the plain guard
         let (lower, h2) = (robot.lower[2], robot.data.mass_matrix[(perm[2], perm[2])]);
         assert!(lower.is_finite() && robot.lower[2] < robot.upper[2]);
-        st.qdot = [0.0; N_JOINTS];
+        st.qdot = [0.0; MAX_JOINTS];
         st.q[2] = lower + 0.05;
         st.qdot[2] = -1.0;
-        robot.tau = [0.0; N_JOINTS];
+        robot.tau = [0.0; MAX_JOINTS];
         robot.brake_velocity(&st);
         let want = 0.3 * h2 / dt * (1.0 - 0.05 / 0.1);
         assert!(
@@ -455,17 +454,17 @@ mod tests {
         );
         assert_eq!(robot.velocity_braked, 2);
         st.qdot[2] = 1.0;
-        robot.tau = [0.0; N_JOINTS];
+        robot.tau = [0.0; MAX_JOINTS];
         robot.brake_velocity(&st);
-        assert_eq!(robot.tau, [0.0; N_JOINTS]);
+        assert_eq!(robot.tau, [0.0; MAX_JOINTS]);
         // past the limit, towards it: stopped (guard 0); off with limit_brake_s = 0
         st.q[2] = lower - 0.01;
         st.qdot[2] = -0.1;
         robot.brake_velocity(&st);
         assert!((robot.tau[2] - 0.3 * h2 / dt * 0.1).abs() < 1e-6 * h2 / dt);
         robot.limit_brake_s = 0.0;
-        robot.tau = [0.0; N_JOINTS];
+        robot.tau = [0.0; MAX_JOINTS];
         robot.brake_velocity(&st);
-        assert_eq!(robot.tau, [0.0; N_JOINTS]);
+        assert_eq!(robot.tau, [0.0; MAX_JOINTS]);
     }
 }

@@ -11,7 +11,7 @@ use super::robot::Robot;
 use super::{Events, Player};
 use crate::config::Segment;
 use crate::logger::{EventKind, ReferenceSample};
-use crate::wire::{PlantState, N_JOINTS};
+use crate::wire::{PlantState, MAX_JOINTS};
 
 /// Minimum-jerk position, velocity and acceleration of `s` in [0, 1] (per unit duration).
 pub fn min_jerk(s: f64) -> (f64, f64, f64) {
@@ -42,8 +42,8 @@ struct ResolvedSegment {
     left_com: Option<[f64; 3]>,
     k_pos: Option<f64>,
     k_rot: Option<f64>,
-    posture_from: [f64; N_JOINTS],
-    posture_to: [f64; N_JOINTS],
+    posture_from: [f64; MAX_JOINTS],
+    posture_to: [f64; MAX_JOINTS],
 }
 
 /// The buffers of a script, built off the real-time thread and swapped in by
@@ -106,7 +106,7 @@ impl Script {
         (self.time, self.segment, self.started && self.time >= total)
     }
 
-    fn start(&mut self, p1: Pose, p2: Pose, posture: [f64; N_JOINTS]) {
+    fn start(&mut self, p1: Pose, p2: Pose, posture: [f64; MAX_JOINTS]) {
         let resolved = &mut self.bufs.resolved;
         resolved.clear();
         let mut cur = [
@@ -135,8 +135,9 @@ impl Script {
             }
             let mut posture_to = posture;
             if let Some(p) = &s.posture {
-                if p.len() == N_JOINTS {
-                    posture_to.copy_from_slice(p);
+                // the length is the robot's joint count (checked by `Controller::new`)
+                if p.len() <= MAX_JOINTS {
+                    posture_to[..p.len()].copy_from_slice(p);
                 }
             }
             resolved.push(ResolvedSegment {
@@ -250,7 +251,7 @@ impl Player for Script {
             acc.fixed_rows_mut::<3>(6 * arm + 3)
                 .copy_from(&(rv * (sdd * inv * inv)));
         }
-        for j in 0..N_JOINTS {
+        for j in 0..MAX_JOINTS {
             robot.null_q[j] = seg.posture_from[j] + (seg.posture_to[j] - seg.posture_from[j]) * s;
         }
         let g = CoopGeometry::new(&poses[0], &poses[1]);

@@ -6,7 +6,7 @@ use pbd_dualarm::{absolute_relative, Reference};
 use super::robot::Robot;
 use super::{Events, Player};
 use crate::logger::ReferenceSample;
-use crate::wire::{PlantState, N_JOINTS};
+use crate::wire::{PlantState, MAX_JOINTS};
 
 /// Mode `zero`: zero torque.
 pub struct Zero;
@@ -19,7 +19,7 @@ impl Player for Zero {
         _: &mut ReferenceSample,
         _: &mut Events,
     ) -> bool {
-        robot.tau = [0.0; N_JOINTS];
+        robot.tau = [0.0; MAX_JOINTS];
         robot.kinematics();
         true
     }
@@ -47,19 +47,19 @@ pub struct Joint {
     pub kp: f64,
     pub kd: f64,
     pub move_time: f64,
-    pub home: [f64; N_JOINTS],
-    entry: [f64; N_JOINTS],
+    pub home: [f64; MAX_JOINTS],
+    entry: [f64; MAX_JOINTS],
     ticks: u64,
 }
 
 impl Joint {
-    pub fn new(kp: f64, kd: f64, move_time: f64, home: [f64; N_JOINTS]) -> Self {
+    pub fn new(kp: f64, kd: f64, move_time: f64, home: [f64; MAX_JOINTS]) -> Self {
         Joint {
             kp,
             kd,
             move_time: move_time.max(1e-3),
             home,
-            entry: [0.0; N_JOINTS],
+            entry: [0.0; MAX_JOINTS],
             ticks: 0,
         }
     }
@@ -81,7 +81,7 @@ impl Player for Joint {
         robot.compensation(st.gripper_state);
         let t = self.ticks as f64 * robot.dt;
         let (s, sd, _) = super::script::min_jerk(t / self.move_time);
-        for i in 0..N_JOINTS {
+        for i in 0..robot.n {
             let d = self.home[i] - self.entry[i];
             let qd_ref = d * sd / self.move_time;
             robot.tau[i] +=

@@ -6,7 +6,7 @@
 
 use nalgebra::{DVector, Vector3};
 use pbd_dualarm::{bias_forces, cooperative_jacobians, crba, Data, Model, Vector12};
-use pbd_rt_ctrl::wire::{PlantCommand, PlantState, LAYOUT_VERSION, N_JOINTS};
+use pbd_rt_ctrl::wire::{PlantCommand, PlantState, LAYOUT_VERSION};
 
 #[path = "../../../../tests/support/counting_alloc.rs"]
 mod counting_alloc;
@@ -41,9 +41,9 @@ impl MiniPlant {
             layout_version: LAYOUT_VERSION,
             sim_time: seq as f64 * DT,
             gripper_state: [1, 1],
-            ..PlantState::default()
+            ..PlantState::default().for_robot(&pbd_rt_ctrl::controller::WIRE_JOINTS)
         };
-        for i in 0..N_JOINTS {
+        for i in 0..self.perm.len() {
             st.q[i] = self.q[self.perm[i]];
             st.qdot[i] = self.qd[self.perm[i]];
         }
@@ -61,7 +61,7 @@ impl MiniPlant {
         crba(&self.model, &mut self.data, &self.q).unwrap();
         bias_forces(&self.model, &mut self.data, &self.q, &self.qd).unwrap();
         let mut rhs = tau_ext - &self.data.bias;
-        for i in 0..N_JOINTS {
+        for i in 0..self.perm.len() {
             rhs[self.perm[i]] += cmd.tau[i];
         }
         let qdd = self
