@@ -697,8 +697,9 @@ pub struct PlayConfig {
     pub kappa: f64,
     /// Smallest adapted stiffness [N/m] (paper: 100), in (0, kappa].
     pub floor: f64,
-    /// Time constant of the first-order filter the adapted positional stiffness follows
-    /// eq. 34 through [s], 0..=5 (0: none; a stiffness that jumps up injects energy).
+    /// Time constant of the first-order filter a rise of the adapted positional stiffness
+    /// (eq. 34) goes through [s], 0..=5 (0: none; a stiffness that jumps up injects energy; a
+    /// drop is followed at once).
     pub stiffness_filter_s: f64,
     /// Rotational stiffness of the absolute and relative task [N m/rad], 0.1..=1e4 (not
     /// adapted: the estimator of eq. 25 is positional).

@@ -284,16 +284,21 @@ fn unrefined_skill_plays_plainly_with_a_warning_and_foreign_skill_is_refused() {
 }
 
 #[test]
-fn adapted_stiffness_follows_eq_34_through_its_filter() {
+fn adapted_stiffness_drops_with_eq_34_and_rises_through_its_filter() {
     let model = model();
     let mut skill = lfo_skill(&model);
     let settings = *skill.dmp.settings();
-    // Sigma_r,x: 0 early in the task, 900 N/m from phase 0.97 on (fitted, so a smooth step)
+    // Sigma_r,x: 900 N/m between phases 0.97 and 0.93, 0 before and after (fitted, so smooth
+    // steps): K_r,x = kappa - Sigma drops, then rises again
     let phases: Vec<f64> = (0..200).map(|k| 0.9 + 0.1 * k as f64 / 199.0).collect();
     let values: Vec<f64> = phases
         .iter()
         .flat_map(|&x| {
-            let s = if x < 0.97 { 900.0 } else { 0.0 };
+            let s = if (0.93..0.97).contains(&x) {
+                900.0
+            } else {
+                0.0
+            };
             [0.0, 0.0, 0.0, s, 0.0, 0.0]
         })
         .collect();
@@ -313,30 +318,41 @@ fn adapted_stiffness_follows_eq_34_through_its_filter() {
             .collect::<Vec<_>>()
     };
     let (raw, filtered) = (k_rx(0.0), k_rx(0.2));
-    // the phase is the same (the stiffness does not drive it), the stiffness lags
+    // the phase is the same (the stiffness does not drive it)
+    assert!(raw.iter().zip(&filtered).all(|(r, f)| r.0 == f.0));
     let drop = raw
         .iter()
         .position(|(x, k)| *x < 1.0 && *k < 500.0)
         .expect("eq. 34 lowered K_r,x");
-    assert_eq!(raw[drop].0, filtered[drop].0);
-    assert!(
-        filtered[drop].1 > raw[drop].1 + 100.0,
-        "{:?} vs {:?}",
-        filtered[drop],
-        raw[drop]
-    );
-    // exactly a first-order lag of 0.2 s behind eq. 34 (the same phases, so the same targets)
+    let rise = drop
+        + raw[drop..]
+            .iter()
+            .position(|(_, k)| *k > 900.0)
+            .expect("eq. 34 raised K_r,x again");
+    // the drop follows eq. 34 at once, the rise lags by exactly a first-order filter of
+    // 0.2 s (the same phases, so the same targets)
+    assert_eq!(filtered[drop].1, raw[drop].1);
     let a = DT / 0.2;
     let start = raw.iter().position(|(x, _)| *x < 1.0).unwrap();
     let mut f = raw[start].1;
+    let mut lag: f64 = 0.0;
     for k in start + 1..raw.len() {
-        f += a * (raw[k].1 - f);
+        f = if raw[k].1 < f {
+            raw[k].1
+        } else {
+            f + a * (raw[k].1 - f)
+        };
         assert!(
             (filtered[k].1 - f).abs() < 1e-6,
             "tick {k}: {} vs {f}",
             filtered[k].1
         );
+        lag = lag.max(raw[k].1 - filtered[k].1);
     }
+    assert!(
+        lag > 100.0,
+        "the rise after tick {rise} lagged by {lag} N/m"
+    );
 }
 
 #[test]

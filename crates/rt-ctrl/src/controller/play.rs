@@ -311,15 +311,22 @@ impl Play {
         if let Ok(k) =
             adapted_stiffness_matrix(cfg.kappa, &sa, &sr, cfg.floor, cfg.k_rot, cfg.k_rot)
         {
-            // a stiffness that rises at once injects energy (a time-varying spring is not
-            // passive): the positional stiffness follows eq. 34 through a first-order filter
+            // a spring that stiffens at once injects energy (`1/2 dK e^2`; a time-varying
+            // stiffness is not passive): a rise of eq. 34 goes through a first-order filter.
+            // A spring that softens only gives energy up, so a drop is followed at once (the
+            // contact the lower stiffness is for comes with it, not 0.1 s after it)
             let a = if self.first_k || cfg.stiffness_filter_s <= 0.0 {
                 1.0
             } else {
                 (dt / cfg.stiffness_filter_s).min(1.0)
             };
             for i in POSITION_AXES {
-                self.gains.k[(i, i)] += a * (k[(i, i)] - self.gains.k[(i, i)]);
+                let (target, now) = (k[(i, i)], self.gains.k[(i, i)]);
+                self.gains.k[(i, i)] = if target < now {
+                    target
+                } else {
+                    now + a * (target - now)
+                };
             }
             self.first_k = false;
         }
