@@ -260,6 +260,8 @@ struct Snapshot {
     play: Option<crate::controller::PlayStatus>,
     /// Which modes have what they need (`Controller::can_enter`), by mode code.
     available: [bool; 9],
+    /// The robot's joint count (0 before the loop's first snapshot).
+    n_joints: usize,
 }
 
 /// The loop's side of the service (implements [`Commands`]).
@@ -365,12 +367,15 @@ impl Commands for ServiceCommands {
             available: core::array::from_fn(|c| {
                 Mode::from_code(c as u64).is_some_and(|m| ctrl.can_enter(m))
             }),
+            n_joints: ctrl.wire_joint_names().len(),
         });
         stop
     }
 }
 
-fn load_script(bytes: &[u8]) -> Result<Vec<Segment>, String> {
+/// The `[[script]]` segments of the file named by `bytes`, their postures checked against the
+/// robot's `n_joints` (when known).
+fn load_script(bytes: &[u8], n_joints: usize) -> Result<Vec<Segment>, String> {
     let path = std::str::from_utf8(bytes).map_err(|e| format!("script path: {e}"))?;
     let text = crate::config::read_input(std::path::Path::new(path))
         .map_err(|e| format!("{path}: {e}"))?;
@@ -381,6 +386,17 @@ fn load_script(bytes: &[u8]) -> Result<Vec<Segment>, String> {
     })?;
     if cfg.script.is_empty() {
         return Err(format!("{path}: no [[script]] segments"));
+    }
+    let wrong = cfg.script.iter().enumerate().find_map(|(i, s)| {
+        s.posture
+            .as_ref()
+            .filter(|p| n_joints > 0 && p.len() != n_joints)
+            .map(|p| (i, p.len()))
+    });
+    if let Some((i, len)) = wrong {
+        return Err(format!(
+            "{path}: script[{i}].posture: {len} joint positions given, the robot has {n_joints} joints"
+        ));
     }
     Ok(std::mem::take(&mut cfg.script))
 }
@@ -539,6 +555,8 @@ pub struct Availability {
     pub teach: bool,
     /// Play mode is set up (a `[play] skill`).
     pub play: bool,
+    /// The robot's joint count, which a script's postures must have (0: not known yet).
+    pub n_joints: usize,
 }
 
 impl Snapshot {
@@ -547,6 +565,7 @@ impl Snapshot {
             modes: self.available,
             teach: self.teach.is_some(),
             play: self.play.is_some(),
+            n_joints: self.n_joints,
         }
     }
 }
@@ -593,7 +612,7 @@ pub fn vet(r: &ControlRequest, have: &Availability) -> Result<Option<ToLoop>, Re
             3,
             format!("gripper commands {:?}: each must be 0 (open) or 1 (closed)", r.gripper),
         )),
-        kind::LOAD_SCRIPT => load_script(path())
+        kind::LOAD_SCRIPT => load_script(path(), have.n_joints)
             .map(|segs| Some(ToLoop::Script(Box::new(ScriptBuffers::new(segs)))))
             .map_err(|e| refuse(4, e)),
         kind::SAVE_SKILL if !have.teach => Err(refuse(6, "save-skill: no teach mode ([teach] skill)")),
@@ -649,4 +668,32 @@ pub fn request(
         }
     }
     Err(format!("no answer from {name:?} within {timeout:?}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_script_whose_postures_do_not_fit_the_robot_is_refused() {
+        let dir = std::env::temp_dir().join(format!("pbd-service-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("script.toml");
+        std::fs::write(
+            &path,
+            "[[script]]\nduration = 1.0\nposture = [0.0, 0.1, 0.2]\n",
+        )
+        .unwrap();
+        let p = path.display().to_string();
+        assert_eq!(load_script(p.as_bytes(), 3).unwrap().len(), 1);
+        // before the loop's first snapshot the count is not known: the loop copies at most
+        // MAX_JOINTS entries, so nothing can go out of bounds
+        assert_eq!(load_script(p.as_bytes(), 0).unwrap().len(), 1);
+        let e = load_script(p.as_bytes(), 15).unwrap_err();
+        assert!(
+            e.contains("script[0].posture: 3 joint positions given, the robot has 15 joints"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
