@@ -68,6 +68,18 @@ def test_hold_on_a_12_joint_robot(pbd_ctrl, prefix, tmp_path):
     drift = max(np.linalg.norm(r[k] - r[k][0], axis=1).max() for k in ("tcp_left", "tcp_right"))
     print(f"6-dof hold drift over 3 s: {drift * 1e3:.4f} mm")
     assert drift <= 1e-3
+    # the ROS 2 topics name this robot's joints and frames, and hold no tubes ([log] parts)
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    with open(tmp_path / "hold.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        topics = {c.topic for c in reader.get_summary().channels.values()}
+        _, _, _, joints = next(reader.iter_decoded_messages(topics=["/joint_states"]))
+        _, _, _, tf = next(reader.iter_decoded_messages(topics=["/tf"]))
+    assert "/parts" not in topics and {"/joint_states", "/tf", "/left_wrist/wrench"} <= topics
+    assert list(joints.name) == urdf_joint_names(URDF) and len(joints.position) == 12
+    frames = {t.child_frame_id for t in tf.transforms}
+    assert {"l_tool0", "r_tool0", "l_wrist_ft"} <= frames and not frames & {"tube_a", "tube_b"}
 
 
 def test_cartesian_tracking_on_a_12_joint_robot(pbd_ctrl, prefix, tmp_path):

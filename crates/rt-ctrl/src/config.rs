@@ -297,6 +297,9 @@ pub struct LogConfig {
     /// Rate of the standard ROS 2 topics (`/joint_states`, `/tf`, the wrist wrenches) in
     /// simulation time [Hz], 0 (off) ..= [`ROS_RATE_MAX_HZ`] (`docs/architecture.md`, "The log").
     pub ros_rate_hz: f64,
+    /// The assembly scene's tubes as held parts on `/tf` and `/parts` (false for a robot or a
+    /// scene without them, e.g. `--scene bare`).
+    pub parts: bool,
 }
 
 impl Default for LogConfig {
@@ -305,6 +308,7 @@ impl Default for LogConfig {
             path: "out/run.mcap".into(),
             capacity: 1 << 15,
             ros_rate_hz: 100.0,
+            parts: true,
         }
     }
 }

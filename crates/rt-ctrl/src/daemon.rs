@@ -605,6 +605,7 @@ fn ros_context(cfg: &Config) -> Result<Option<RosContext>, String> {
         period_s: 1.0 / cfg.log.ros_rate_hz,
         tool_frames: cfg.tool_frames().map(String::from),
         ft_frames: cfg.payload.sensor_frames.clone(),
+        parts: cfg.log.parts,
     }))
 }
 

@@ -356,6 +356,8 @@ pub struct RosContext {
     pub tool_frames: [String; 2],
     /// The wrist F/T sensor frames (left, right): the wrenches' `frame_id`.
     pub ft_frames: [String; 2],
+    /// Place the assembly scene's tubes in the hands (`/tf`, `/parts`).
+    pub parts: bool,
 }
 
 /// The standard channels and what writing them needs.
@@ -363,7 +365,8 @@ struct RosChannels {
     joint_states: u16,
     tf: u16,
     wrench: [u16; 2],
-    parts: u16,
+    /// `/parts`, when there are parts to place.
+    parts: Option<u16>,
     tf_writer: TfWriter,
     /// The robot's joints in wire order (the first `n` entries of the state's arrays).
     joint_names: Vec<String>,
@@ -465,7 +468,7 @@ impl Logger {
                 let model = pbd_dualarm::Model::from_urdf_str(&r.urdf, left, right)
                     .map_err(|e| robot(e.to_string()))?;
                 let names = model.joint_names_in_urdf_order();
-                Some((TfWriter::new(model, &names).map_err(robot)?, names))
+                Some((TfWriter::new(model, &names, r.parts).map_err(robot)?, names))
             }
             None => None,
         };
@@ -583,7 +586,11 @@ fn start_ros(
         add(writer, topic::WRENCH_RIGHT, name, &text)?,
     ];
     let (name, text) = ros2::marker_array_schema();
-    let parts = add(writer, topic::PARTS, name, &text)?;
+    let parts = if tf_writer.parts().is_empty() {
+        None
+    } else {
+        Some(add(writer, topic::PARTS, name, &text)?)
+    };
     let mut buf = Vec::with_capacity(r.urdf.len() + 16);
     Cdr::new(&mut buf).string(&r.urdf);
     write_message(writer, description, 0, 0.0, &buf)?;
@@ -664,9 +671,11 @@ impl RosChannels {
             write_message(writer, self.tf, s.seq, t, buf)?;
             written += 1;
         }
-        ros2::encode_parts(buf, t, self.tf_writer.parts());
-        write_message(writer, self.parts, s.seq, t, buf)?;
-        written += 1;
+        if let Some(parts) = self.parts {
+            ros2::encode_parts(buf, t, self.tf_writer.parts());
+            write_message(writer, parts, s.seq, t, buf)?;
+            written += 1;
+        }
         Ok(written)
     }
 }
@@ -830,6 +839,7 @@ mod tests {
             period_s: 0.01,
             tool_frames: ["left_tcp".into(), "right_tcp".into()],
             ft_frames: ["left_ft_sensor".into(), "right_ft_sensor".into()],
+            parts: true,
         };
         let (mut sink, logger) = Logger::start(&path, 4096, Some(&ros)).unwrap();
         // 0.1 s at 2 kHz, a clock of 1e30 s, NaN, then 0.1 s again from 0

@@ -320,8 +320,13 @@ pub struct TfWriter {
 }
 
 impl TfWriter {
-    /// For `model` with the wire's joints `wire_joints` (each must be in the model).
-    pub fn new<S: AsRef<str>>(model: Model, wire_joints: &[S]) -> Result<TfWriter, String> {
+    /// For `model` with the wire's joints `wire_joints` (each must be in the model), placing
+    /// the assembly scene's tubes in the hands when `parts`.
+    pub fn new<S: AsRef<str>>(
+        model: Model,
+        wire_joints: &[S],
+        parts: bool,
+    ) -> Result<TfWriter, String> {
         let dof_of_wire = wire_joints
             .iter()
             .map(|n| {
@@ -331,7 +336,11 @@ impl TfWriter {
                     .ok_or_else(|| format!("joint `{n}` is not in the robot description"))
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let parts = scene_parts(&model);
+        let parts = if parts {
+            scene_parts(&model)
+        } else {
+            Vec::new()
+        };
         let root = model
             .links
             .iter()
