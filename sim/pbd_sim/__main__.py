@@ -46,7 +46,8 @@ Prints one JSON line: lockstep statistics (ticks/s, round-trip p50/p99) and the 
 seed and the drawn values, ``null`` without ``--randomise``) and ``peak_force``: the peak contact
 force between tube A and tube B until the latch snaps (``relative_insertion``; with the snap and
 after it: ``relative_with_latch``) and between the joined tube (A or B) and the pedestal with its
-peg (``absolute_insertion``), in N; ``peak_force_time`` when each peak happened and
+peg up to the release (``absolute_insertion``; ``absolute_with_release`` also counts the tube
+settling after the hands let go), in N; ``peak_force_time`` when each peak happened and
 ``latched_at`` when the latch snapped (simulation time, s; ``null``: never).
 """
 
@@ -150,26 +151,40 @@ class ViewerHook:
             raise KeyboardInterrupt
 
 
-def peak_forces(contacts: ContactMonitor, at_latch: dict | None = None) -> dict[str, float]:
+def peak_forces(contacts: ContactMonitor, at_latch: dict | None = None,
+                at_release: dict | None = None) -> dict[str, float]:
     """Peak contact force [N] of each insertion: tube B in tube A (relative, up to the moment
     the latch snaps: ``at_latch``, the monitor's peaks then; the snap itself pulls B home with
     the weld's stiffness within a few ticks, whatever the controller does, and is reported as
     ``relative_with_latch``) and the joined tube (A or B) on the pedestal body, its block and peg
-    (absolute)."""
+    (absolute, up to the moment both hands have let go: ``at_release``; the tube settling on the
+    pedestal after that is reported as ``absolute_with_release``)."""
+    def pedestal(peaks: dict) -> float:
+        return max(peaks.get(tuple(sorted((PEDESTAL, t))), 0.0) for t in (TUBE_A, TUBE_B))
+
     peak = contacts.peak_between
     before = at_latch.get(tuple(sorted((TUBE_A, TUBE_B))), 0.0) if at_latch is not None else peak(TUBE_A, TUBE_B)
+    placed = pedestal(at_release if at_release is not None else contacts.peak)
     return {"relative_insertion": round(before, 2), "relative_with_latch": round(peak(TUBE_A, TUBE_B), 2),
-            "absolute_insertion": round(max(peak(PEDESTAL, TUBE_A), peak(PEDESTAL, TUBE_B)), 2)}
+            "absolute_insertion": round(placed, 2), "absolute_with_release": round(pedestal(contacts.peak), 2)}
 
 
-def peak_force_times(contacts: ContactMonitor, at_latch: dict | None = None) -> dict[str, float | None]:
-    """The simulation time [s] of each of :func:`peak_forces`' peaks (``at_latch``: the monitor's
-    peak times when the latch snapped; ``None``: no such contact)."""
+def peak_force_times(contacts: ContactMonitor, at_latch: dict | None = None, at_release: dict | None = None,
+                     peaks_at_release: dict | None = None) -> dict[str, float | None]:
+    """The simulation time [s] of each of :func:`peak_forces`' peaks (``at_latch``,
+    ``at_release``: the monitor's peak times when the latch snapped and when the hands let go,
+    ``peaks_at_release`` its peaks then; ``None``: no such contact)."""
     rel = tuple(sorted((TUBE_A, TUBE_B)))
-    on_pedestal = max((tuple(sorted((PEDESTAL, t))) for t in (TUBE_A, TUBE_B)), key=lambda k: contacts.peak.get(k, 0.0))
+
+    def on_pedestal(peaks: dict) -> tuple:
+        return max((tuple(sorted((PEDESTAL, t))) for t in (TUBE_A, TUBE_B)), key=lambda k: peaks.get(k, 0.0))
+
     times = contacts.peak_time
+    placed = times.get(on_pedestal(contacts.peak)) if at_release is None else \
+        at_release.get(on_pedestal(peaks_at_release or {}))
     return {"relative_insertion": (at_latch if at_latch is not None else times).get(rel),
-            "relative_with_latch": times.get(rel), "absolute_insertion": times.get(on_pedestal)}
+            "relative_with_latch": times.get(rel), "absolute_insertion": placed,
+            "absolute_with_release": times.get(on_pedestal(contacts.peak))}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -353,8 +368,10 @@ def main(argv: list[str] | None = None) -> int:
                    "max_torque_ratio": round(plant.limits.max_torque_ratio, 4)},
         "final_q": np.round(plant.q(), 5).tolist(),
         "scene": None if draw is None else draw.as_dict(),
-        "peak_force": peak_forces(plant.contacts, plant.peak_at_latch) if plant.has_parts else None,
-        "peak_force_time": peak_force_times(plant.contacts, plant.peak_time_at_latch) if plant.has_parts else None,
+        "peak_force": peak_forces(plant.contacts, plant.peak_at_latch, plant.peak_at_release)
+        if plant.has_parts else None,
+        "peak_force_time": peak_force_times(plant.contacts, plant.peak_time_at_latch, plant.peak_time_at_release,
+                                            plant.peak_at_release) if plant.has_parts else None,
         "latched_at": plant.latched_at,
     }
     fx = plant.fixture()

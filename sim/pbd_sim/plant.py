@@ -444,6 +444,9 @@ class Plant:
         self.peak_at_latch: dict | None = None
         self.peak_time_at_latch: dict | None = None
         self.latched_at: float | None = None
+        #: the same when both hands had let go of their parts (``None``: not released)
+        self.peak_at_release: dict | None = None
+        self.peak_time_at_release: dict | None = None
         self.limits = self._new_limit_monitor()
         self.extra_wrench: dict[str, np.ndarray] = {a: np.zeros(6) for a in ARMS}
         #: external wrenches (nbody x 6) under the operator's, e.g. the viewer's mouse perturbation
@@ -491,6 +494,9 @@ class Plant:
         self.peak_at_latch: dict | None = None
         self.peak_time_at_latch: dict | None = None
         self.latched_at: float | None = None
+        #: the same when both hands had let go of their parts (``None``: not released)
+        self.peak_at_release: dict | None = None
+        self.peak_time_at_release: dict | None = None
         self.limits = self._new_limit_monitor()
         self.seq = 0
         self._stepped1 = False
@@ -562,6 +568,11 @@ class Plant:
         i = ARMS.index(arm)
         self.gripper_state[i] = GRIPPER_OPEN
         self.data.eq_active[self.grasp_eq[arm]] = 0
+        if self.peak_at_release is None and not any(self.holding(a) for a in ARMS):
+            # the robot has let go: what the parts meet from now on (the joined tube settling
+            # on the pedestal) is no longer the insertion's doing
+            self.peak_at_release = dict(self.contacts.peak)
+            self.peak_time_at_release = dict(self.contacts.peak_time)
 
     def set_gripper(self, arm: str, cmd: int) -> None:
         i = ARMS.index(arm)

@@ -83,7 +83,10 @@ class TrialResult:
     #: peak contact force A-B until the latch snapped, and with the snap [N]
     peak_force_relative: float
     peak_force_relative_with_latch: float
+    #: peak contact force joined tube - pedestal until the hands let go, and with the settling
+    #: after the release [N]
     peak_force_absolute: float
+    peak_force_absolute_with_release: float
     #: largest joint speed over its limit (plant ground truth; > 1: a velocity limit exceeded)
     max_velocity_ratio: float
     execution_s: float | None
@@ -128,8 +131,9 @@ def scenario(skill: pathlib.Path, play: dict, prefix: str, plant_json: pathlib.P
 
 
 def _fault(variant: str, seed: int, why: str, wall: float) -> TrialResult:
-    return TrialResult(variant, seed, False, False, False, False, False, float("nan"), float("nan"), float("nan"),
-                       float("nan"), float("nan"), float("nan"), float("nan"), None, None, 0, why, wall, None)
+    nan = float("nan")
+    return TrialResult(variant, seed, False, False, False, False, False, nan, nan, nan, nan, nan, nan, nan, nan,
+                       None, None, 0, why, wall, None)
 
 
 def run_trial(binary: str, skill: str | pathlib.Path, seed: int, variant: str = "adaptive", play: dict | None = None,
@@ -178,6 +182,7 @@ def run_trial(binary: str, skill: str | pathlib.Path, seed: int, variant: str = 
         peak_force_relative=gt["peak_force"]["relative_insertion"],
         peak_force_relative_with_latch=gt["peak_force"]["relative_with_latch"],
         peak_force_absolute=gt["peak_force"]["absolute_insertion"],
+        peak_force_absolute_with_release=gt["peak_force"]["absolute_with_release"],
         max_velocity_ratio=lim["max_velocity_ratio"],
         execution_s=play_status.get("execution_s"), move_s=play_status.get("move_s"),
         faults=summary["faults"], fault=fault, wall_s=wall, scene=gt.get("scene"))

@@ -225,21 +225,27 @@ def test_peak_forces_of_the_two_insertions():
     contacts.peak = {(TUBE_A, TUBE_B): 12.345, (PEDESTAL, TUBE_A): 3.0, (PEDESTAL, TUBE_B): 7.5,
                      ("table", TUBE_A): 99.0, ("right_tcp", TUBE_B): 50.0}
     assert peak_forces(contacts) == {"relative_insertion": 12.35, "relative_with_latch": 12.35,
-                                     "absolute_insertion": 7.5}
-    # latched: the relative insertion's peak is the one before the snap
-    assert peak_forces(contacts, {(TUBE_A, TUBE_B): 4.0}) == {
-        "relative_insertion": 4.0, "relative_with_latch": 12.35, "absolute_insertion": 7.5}
+                                     "absolute_insertion": 7.5, "absolute_with_release": 7.5}
+    # latched: the relative insertion's peak is the one before the snap; released: the
+    # absolute insertion's the one before the hands let go
+    assert peak_forces(contacts, {(TUBE_A, TUBE_B): 4.0}, {(PEDESTAL, TUBE_A): 2.5, (PEDESTAL, TUBE_B): 1.0}) == {
+        "relative_insertion": 4.0, "relative_with_latch": 12.35, "absolute_insertion": 2.5,
+        "absolute_with_release": 7.5}
     contacts.peak = {(PEDESTAL, TUBE_A): 3.0}
     assert peak_forces(contacts) == {"relative_insertion": 0.0, "relative_with_latch": 0.0,
-                                     "absolute_insertion": 3.0}
+                                     "absolute_insertion": 3.0, "absolute_with_release": 3.0}
     # and when each peak happened (the larger pedestal pair's; None: no such contact)
     contacts.peak = {(TUBE_A, TUBE_B): 12.345, (PEDESTAL, TUBE_A): 3.0, (PEDESTAL, TUBE_B): 7.5}
     contacts.peak_time = {(TUBE_A, TUBE_B): 4.2, (PEDESTAL, TUBE_A): 6.0, (PEDESTAL, TUBE_B): 6.5}
     assert peak_force_times(contacts, {(TUBE_A, TUBE_B): 3.9}) == {
-        "relative_insertion": 3.9, "relative_with_latch": 4.2, "absolute_insertion": 6.5}
+        "relative_insertion": 3.9, "relative_with_latch": 4.2, "absolute_insertion": 6.5,
+        "absolute_with_release": 6.5}
+    # released: the larger pedestal pair then (tube A's), at the time the monitor had for it
+    assert peak_force_times(contacts, None, {(PEDESTAL, TUBE_A): 5.9, (PEDESTAL, TUBE_B): 5.0},
+                            {(PEDESTAL, TUBE_A): 2.5, (PEDESTAL, TUBE_B): 1.0})["absolute_insertion"] == 5.9
     contacts.peak, contacts.peak_time = {}, {}
     assert peak_force_times(contacts) == {"relative_insertion": None, "relative_with_latch": None,
-                                          "absolute_insertion": None}
+                                          "absolute_insertion": None, "absolute_with_release": None}
 
 
 def run_cli(prefix, *args):
@@ -256,9 +262,10 @@ def test_cli_summary_reports_the_scene_and_the_peak_forces(prefix, tmp_path):
     s = run_cli(prefix, "--randomise", "5", "--randomise-ranges", str(ranges))
     draw = sample(5, WIDE)
     assert s["scene"] == json.loads(json.dumps(draw.as_dict()))
-    assert s["peak_force"] == {"relative_insertion": 0.0, "relative_with_latch": 0.0, "absolute_insertion": 0.0}
+    assert s["peak_force"] == {"relative_insertion": 0.0, "relative_with_latch": 0.0, "absolute_insertion": 0.0,
+                               "absolute_with_release": 0.0}
     assert s["peak_force_time"] == {"relative_insertion": None, "relative_with_latch": None,
-                                    "absolute_insertion": None} and s["latched_at"] is None
+                                    "absolute_insertion": None, "absolute_with_release": None} and s["latched_at"] is None
     assert {"insertion", "seat", "peak_contact_force", "limits", "final_q", "fixture"} <= set(s)
     nominal = run_cli(prefix + "-n")
     assert nominal["scene"] is None
@@ -269,3 +276,18 @@ def test_cli_summary_reports_the_scene_and_the_peak_forces(prefix, tmp_path):
     assert {"misalignment_deg": s["insertion"]["misalignment_deg"], "lateral_error": s["seat"]["lateral_error"]} == start
     assert nominal["insertion"]["misalignment_deg"] != start["misalignment_deg"]
     assert nominal["seat"]["lateral_error"] != start["lateral_error"]
+
+
+def test_the_release_snapshot_is_taken_when_both_hands_have_let_go():
+    from pbd_sim.wire import GRIPPER_OPEN
+    plant = Plant()
+    assert plant.holding("left") and plant.holding("right") and plant.peak_at_release is None
+    plant.contacts.peak = {(PEDESTAL, TUBE_A): 4.0}
+    plant.set_gripper("left", GRIPPER_OPEN)
+    assert plant.peak_at_release is None  # the right hand still holds its part
+    plant.set_gripper("right", GRIPPER_OPEN)
+    assert plant.peak_at_release == {(PEDESTAL, TUBE_A): 4.0}
+    plant.contacts.peak = {(PEDESTAL, TUBE_A): 40.0}  # the tube settling afterwards
+    assert peak_forces(plant.contacts, None, plant.peak_at_release)["absolute_insertion"] == 4.0
+    plant.reset()
+    assert plant.peak_at_release is None
