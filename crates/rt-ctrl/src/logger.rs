@@ -468,6 +468,13 @@ impl Logger {
                 let model = pbd_dualarm::Model::from_urdf_str(&r.urdf, left, right)
                     .map_err(|e| robot(e.to_string()))?;
                 let names = model.joint_names_in_urdf_order();
+                if names.len() > crate::wire::MAX_JOINTS {
+                    return Err(robot(format!(
+                        "{} joints, the wire carries at most {}",
+                        names.len(),
+                        crate::wire::MAX_JOINTS
+                    )));
+                }
                 Some((TfWriter::new(model, &names, r.parts).map_err(robot)?, names))
             }
             None => None,
