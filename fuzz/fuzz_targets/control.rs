@@ -28,6 +28,8 @@ fuzz_target!(|data: &[u8]| {
         modes: std::array::from_fn(|i| flags & (1 << (i % 8)) != 0),
         teach: flags & 0x40 != 0,
         play: flags & 0x80 != 0,
+        // unknown (0) or some robot's joint count, from the byte after the flags
+        n_joints: data.get(REQUEST + 1).map_or(0, |&b| usize::from(b % 33)),
     };
     let dir = std::env::temp_dir().join(format!("pbd-fuzz-control-{}", std::process::id()));
     let _ = std::fs::create_dir_all(&dir);
