@@ -2,7 +2,7 @@
 //!
 //! Channels are expected in the encoding `pbd-ctrl` writes, which Foxglove also plots: message
 //! encoding `cdr` (little-endian) with `ros2msg` schemas made of numeric scalars, fixed-size
-//! numeric arrays (`float64[15] q`) and strings; chunks may be uncompressed or zstd-compressed. Every field becomes one array with one row per
+//! numeric arrays (`float64[32] q`) and strings; chunks may be uncompressed or zstd-compressed. Every field becomes one array with one row per
 //! message (`(K,)` or `(K, N)`), plus `log_time` in seconds. The standard ROS 2 channels of the
 //! `ros2` profile (`/tf`, `/joint_states`, ...) are skipped.
 

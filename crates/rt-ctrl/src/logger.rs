@@ -8,7 +8,7 @@
 //!
 //! Encoding: MCAP profile `ros2`, zstd-compressed chunks. Every `/pbd/...` channel is `cdr`
 //! (little-endian) with a `pbd_msgs/msg/...` `ros2msg` schema generated from the record's
-//! [`StructLayout`] (`uint64 seq`, `float64[15] q`, ...), so Foxglove plots the fields and
+//! [`StructLayout`] (`uint64 seq`, `float64[32] q`, ...), so Foxglove plots the fields and
 //! `pbd.log.read_mcap` returns them as numpy arrays. With a [`RosContext`] the log also holds
 //! the standard topics that show the robot in a 3D panel ([`crate::ros2`]): the URDF on
 //! `/robot_description`, `/joint_states`, `/tf` (every link and both parts), the parts as
