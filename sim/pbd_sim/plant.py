@@ -439,15 +439,6 @@ class Plant:
             self.ft_adr[a] = (m.sensor_adr[fs], m.sensor_adr[ts])
         self.holds = {a: self.cfg.hold(a) for a in ARMS} if self.has_parts else {}
         self.qdot_limit = urdf_velocity_limits(self.cfg.urdf, self.joint_names)
-        self.contacts = gt.ContactMonitor(m)
-        #: the contact monitor's peaks (and their times) when the latch snapped (``None``: not latched)
-        self.peak_at_latch: dict | None = None
-        self.peak_time_at_latch: dict | None = None
-        self.latched_at: float | None = None
-        #: the same when both hands had let go of their parts (``None``: not released)
-        self.peak_at_release: dict | None = None
-        self.peak_time_at_release: dict | None = None
-        self.limits = self._new_limit_monitor()
         self.extra_wrench: dict[str, np.ndarray] = {a: np.zeros(6) for a in ARMS}
         #: external wrenches (nbody x 6) under the operator's, e.g. the viewer's mouse perturbation
         self.xfrc_base = np.zeros((m.nbody, 6))
@@ -470,9 +461,7 @@ class Plant:
             self._site_tip_v = self.data.site_xpos[self._site_tip]
         self.gripper_state = [GRIPPER_OPEN, GRIPPER_OPEN]
         self.latched = False
-        self.seq = 0
-        self._stepped1 = False
-        self.reset()
+        self.reset()  # the ground-truth monitors, the tick counter and the start posture
 
     # ------------------------------------------------------------------ setup
     def reset(self, q0: Sequence[float] | None = None, grasped: tuple[bool, bool] | None = None) -> None:
