@@ -665,8 +665,7 @@ pub fn run_loop(
             Ok(false) => {
                 // a spawned plant ends its run when it has simulated its duration, or earlier
                 // when it closes its state port (its own stop condition, e.g. after release)
-                let end_expected =
-                    child.is_some() && (last_sim >= end_sim || (ticks > 0 && !plant.connected()));
+                let end_expected = child.is_some() && (last_sim >= end_sim || !plant.connected());
                 let waiting = Waiting {
                     ticks,
                     end_expected,
