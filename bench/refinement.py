@@ -25,6 +25,12 @@ checked against the calibration fixture's known springs.
    reports passes, cycles, teaching time (simulated), success, path error at both insertion
    points and the re-encode time.
 
+3. **Overruns** (`--paced-runs`, 5 by default): the fixture's press at 2 kHz wall clock
+   (`--paced`) with four turns on the way, each blended and re-encoded by the teaching worker
+   while the loop runs; the loop's overruns in the 50 ms statistics windows that overlap a
+   re-encode (turn to hand-over) against the other windows, summed over the sessions, and the
+   re-encode times paced. `teach_overruns` is the median of the sessions' overruns.
+
 Ends with one line:
 `passes_to_success=<> cycles=<> teach_time_s=<> success_after_refinement=<k/n>
 insertion_path_error_mm=<> reencode_ms_p99=<> teach_overruns=<> stiffness_error=<>
@@ -111,14 +117,15 @@ def calibration_skill(base_skill: pathlib.Path, out: pathlib.Path, tcps) -> path
     return path
 
 
-def fixture_run(a, out: pathlib.Path, base_skill: pathlib.Path, k: float, paced: bool = False) -> dict:
+def fixture_run(a, out: pathlib.Path, base_skill: pathlib.Path, k: float, paced_run: int | None = None) -> dict:
+    paced = paced_run is not None
     tcps = start_tcps()
     skill = calibration_skill(base_skill, out, tcps)
     # the operator's picture of the task: the same press, 3 cm on into the plate
     t, p1, q1, p2, q2 = press_path(tcps, 0.03)
     truth = out / f"fixture_truth_{int(k)}.json"
     TruthPath(t, p1, q1, p2, q2).save(str(truth))
-    name = f"{int(k)}_paced" if paced else f"{int(k)}"
+    name = f"{int(k)}_paced{paced_run}" if paced else f"{int(k)}"
     plan = out / f"fixture_plan_{name}.json"
     # paced: the operator also pushes back and forth on the way to the plate (four turns, each
     # blended and re-encoded by the worker while the loop runs at 2 kHz wall clock)
@@ -215,7 +222,8 @@ def overrun_attribution(mcap: pathlib.Path) -> dict:
         busy |= (start < t1) & (end >= t0)
     ov = st["overruns"]
     return {"overruns_in_reencode_windows": int(ov[busy].sum()), "reencode_windows": int(busy.sum()),
-            "overruns_elsewhere": int(ov[~busy].sum()), "other_windows": int((~busy).sum())}
+            "overruns_elsewhere": int(ov[~busy].sum()), "other_windows": int((~busy).sum()),
+            "reencode_ms": [round(float(v), 3) for v in ev["value"][ev["kind"] == DMP_HANDOVER]]}
 
 
 def main(argv=None) -> int:
@@ -225,6 +233,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(ROOT / "out" / "bench_refinement"))
     ap.add_argument("--prefix", default=f"pbd/bench-refine-{os.getpid()}")
     ap.add_argument("--fixture-only", action="store_true")
+    ap.add_argument("--paced-runs", type=int, default=5, choices=range(1, 51), metavar="1..50",
+                    help="paced teach sessions for the overrun count (default 5)")
     a = ap.parse_args(argv)
     out = pathlib.Path(a.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
@@ -239,9 +249,19 @@ def main(argv=None) -> int:
     stiffness_error = max(f["error"] for f in fixture)
     settle_ms = max(f["settle_ms"] for f in fixture)
     # the same press at 2 kHz wall clock: overruns of the loop while teaching (the operator
-    # pushes, the worker re-encodes at every turn)
-    paced = fixture_run(a, out, base, scene.FIXTURE_STIFFNESS_SOFT, paced=True)
-    print(f"paced teach session: {json.dumps(paced)}")
+    # pushes, the worker re-encodes at every turn), several sessions (each has only four turns)
+    paced = [fixture_run(a, out, base, scene.FIXTURE_STIFFNESS_SOFT, paced_run=i) for i in range(a.paced_runs)]
+    for i, r in enumerate(paced):
+        print(f"paced teach session {i}: {json.dumps(r)}")
+    total = {key: sum(r[key] for r in paced) for key in ("overruns_in_reencode_windows", "reencode_windows",
+                                                          "overruns_elsewhere", "other_windows")}
+    rate = {w: total[f"overruns_{o}"] / max(total[f"{w}_windows"], 1)
+            for w, o in (("reencode", "in_reencode_windows"), ("other", "elsewhere"))}
+    paced_ms = [x for r in paced for x in r["reencode_ms"]]
+    print(f"paced teach sessions ({len(paced)}): overruns per 50 ms window {rate['reencode']:.2f} while re-encoding "
+          f"({total['overruns_in_reencode_windows']} in {total['reencode_windows']}), {rate['other']:.2f} otherwise "
+          f"({total['overruns_elsewhere']} in {total['other_windows']}); re-encode ms paced: median "
+          f"{np.median(paced_ms):.2f}, max {max(paced_ms):.2f}")
 
     results = []
     if not a.fixture_only:
@@ -271,7 +291,7 @@ def main(argv=None) -> int:
           f"success_after_refinement={ok}/{n} "
           f"insertion_path_error_mm={np.mean(errs) if errs else float('nan'):.2f} "
           f"reencode_ms_p99={np.percentile(reencode, 99) if reencode else float('nan'):.2f} "
-          f"teach_overruns={paced['overruns']} stiffness_error={stiffness_error:.3f} "
+          f"teach_overruns={int(np.median([r['overruns'] for r in paced]))} stiffness_error={stiffness_error:.3f} "
           f"stiffness_settle_ms={settle_ms:.0f}")
     return 0
 

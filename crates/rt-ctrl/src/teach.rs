@@ -224,7 +224,12 @@ impl Teach {
         };
         let handle = std::thread::Builder::new()
             .name("pbd-teach".into())
-            .spawn(move || worker.run(worker_in, dmp_out, report_out))
+            .spawn(move || {
+                if !deterministic {
+                    yield_to_the_loop();
+                }
+                worker.run(worker_in, dmp_out, report_out)
+            })
             .map_err(|e| TeachError::Setup(e.to_string()))?;
         Ok(Teach {
             approach: None,
@@ -552,6 +557,15 @@ fn without_along_path(actual: &CoopPose, reference: &CoopPose, dir: &[f64; 12]) 
     }
 }
 
+/// Paced, the worker runs at `SCHED_IDLE` (Linux; per thread): the loop thread and the plant it
+/// waits on take the cores first and the re-encode fills their idle time, so a re-encode does not
+/// delay a tick (docs/teaching.md). Where it is refused the worker keeps normal scheduling.
+fn yield_to_the_loop() {
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: a valid sched_param; 0 = the calling thread.
+    unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) };
+}
+
 /// The worker: owns the nominal path and the skill, blends and re-encodes, saves.
 struct Worker {
     skill: Skill,
@@ -641,5 +655,23 @@ impl Worker {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_paced_worker_yields_to_the_loop() {
+        let policy = std::thread::spawn(|| {
+            super::yield_to_the_loop();
+            // SAFETY: plain syscall; 0 = the calling thread.
+            unsafe { libc::sched_getscheduler(0) }
+        })
+        .join()
+        .unwrap();
+        assert_eq!(policy, libc::SCHED_IDLE);
+        // the calling thread is untouched
+        // SAFETY: as above.
+        assert_eq!(unsafe { libc::sched_getscheduler(0) }, libc::SCHED_OTHER);
     }
 }
