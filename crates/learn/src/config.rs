@@ -11,7 +11,10 @@
 //! - *Global*: a grid of torso angles times perturbed elbow/redundancy seeds; each candidate
 //!   is solved to the task's start pose and then tracked along the whole path; the candidate
 //!   with the best worst-case joint-limit margin and manipulability (and a tracking error
-//!   within tolerance) wins.
+//!   within tolerance) wins. Where no candidate tracks the task within tolerance at the
+//!   margin `m`, the search runs again at `m / 2`, then at 0 (the limits themselves): a task
+//!   that must pass close to a limit gets a configuration that follows it rather than one held
+//!   centimetres off it by the margin ([`SEARCH_MARGIN_FALLBACK`]).
 //!
 //! - *Alignments*: a redundant arm keeps full rank where two of its joint axes fall on one
 //!   line (the LWR's wrist at joint 6 = 0, elbow at joint 4 = 0, shoulder at joint 2 = 0), so
@@ -490,10 +493,18 @@ pub struct ConfigResult {
     pub chosen: PathReport,
     /// [`HOME_Q`] solved to the start pose and tracked with plain damped least squares.
     pub naive: PathReport,
-    /// Candidates evaluated and how many were feasible.
+    /// Candidates evaluated and how many were feasible, at `margin_deg`.
     pub candidates: usize,
     pub feasible: usize,
+    /// The joint-limit margin of the QP the chosen candidate was tracked with (deg):
+    /// [`ConfigSettings::margin_deg`], or a smaller one of [`SEARCH_MARGIN_FALLBACK`] where
+    /// no candidate was feasible at it.
+    pub margin_deg: f64,
 }
+
+/// The fractions of [`ConfigSettings::margin_deg`] the search tries in turn until a candidate
+/// tracks the task within tolerance (the last one's best candidate is taken if none does).
+pub const SEARCH_MARGIN_FALLBACK: [f64; 3] = [1.0, 0.5, 0.0];
 
 fn score(r: &PathReport, s: &ConfigSettings) -> f64 {
     let track = (r.max_position_error - s.max_position_error).max(0.0) * 1e4
@@ -504,7 +515,8 @@ fn score(r: &PathReport, s: &ConfigSettings) -> f64 {
 }
 
 /// Step 8: the initial configuration for a TCP path (both arms' poses per sample; arm 1 is
-/// the model's first TCP). `progress` is called after each candidate with (done, total).
+/// the model's first TCP). `progress` is called after each candidate with (done, total), the
+/// total growing by one pass of candidates when the search falls back to a smaller margin.
 pub fn optimise(
     model: &Model,
     path: &[[Pose; 2]],
@@ -520,13 +532,48 @@ pub fn optimise(
             model.nv()
         )));
     }
-    let mut ik = Ik::new(model, settings)?;
-    let naive = ik.run(&HOME_Q, path, Mode::Naive)?;
-    let mut rng = Rng::new(12);
+    let naive = Ik::new(model, settings)?.run(&HOME_Q, path, Mode::Naive)?;
     let total = settings.torso_grid.len() * settings.seeds_per_torso;
+    let mut done = 0;
+    let mut result = None;
+    for (pass, fraction) in SEARCH_MARGIN_FALLBACK.into_iter().enumerate() {
+        let at = ConfigSettings {
+            margin_deg: settings.margin_deg * fraction,
+            ..settings.clone()
+        };
+        let planned = total * (pass + 1);
+        let (chosen, feasible) = search(model, path, &at, &mut || {
+            done += 1;
+            progress(done, planned)
+        })?;
+        result = Some((chosen, feasible, at.margin_deg));
+        if feasible > 0 {
+            break;
+        }
+    }
+    let (chosen, feasible, margin_deg) = result.expect("SEARCH_MARGIN_FALLBACK is not empty");
+    Ok(ConfigResult {
+        joint_names: model.joint_names(),
+        chosen,
+        naive,
+        candidates: total,
+        feasible,
+        margin_deg,
+    })
+}
+
+/// One pass of the global search at `settings.margin_deg`: the best candidate by [`score`]
+/// and how many candidates were feasible.
+fn search(
+    model: &Model,
+    path: &[[Pose; 2]],
+    settings: &ConfigSettings,
+    progress: &mut impl FnMut(),
+) -> Result<(PathReport, usize), LearnError> {
+    let mut ik = Ik::new(model, settings)?;
+    let mut rng = Rng::new(12);
     let mut best: Option<(f64, PathReport)> = None;
     let mut feasible = 0;
-    let mut done = 0;
     for &torso in &settings.torso_grid {
         for k in 0..settings.seeds_per_torso {
             let mut seed = HOME_Q.to_vec();
@@ -536,14 +583,9 @@ pub fn optimise(
                     *v += settings.seed_spread * rng.normal();
                 }
             }
-            done += 1;
-            let rep = match ik.run(&seed, path, Mode::Qp) {
-                Ok(r) => r,
-                Err(_) => {
-                    progress(done, total);
-                    continue;
-                }
-            };
+            let rep = ik.run(&seed, path, Mode::Qp);
+            progress();
+            let Ok(rep) = rep else { continue };
             if rep.max_position_error <= settings.max_position_error
                 && rep.max_orientation_error_deg <= settings.max_orientation_error_deg
             {
@@ -553,19 +595,12 @@ pub fn optimise(
             if best.as_ref().is_none_or(|(b, _)| sc > *b) {
                 best = Some((sc, rep));
             }
-            progress(done, total);
         }
     }
     let chosen = best
         .map(|b| b.1)
         .ok_or_else(|| LearnError::Configuration("no candidate could be evaluated".into()))?;
-    Ok(ConfigResult {
-        joint_names: model.joint_names(),
-        chosen,
-        naive,
-        candidates: total,
-        feasible,
-    })
+    Ok((chosen, feasible))
 }
 
 /// Tracks `path` from the configuration `q0` (first solved to the path's start pose with the

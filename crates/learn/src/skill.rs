@@ -53,6 +53,12 @@ pub struct InitialConfiguration {
     pub naive: PathReport,
     pub candidates: usize,
     pub feasible: usize,
+    /// The joint-limit margin (deg) the search's QP kept while tracking the chosen
+    /// configuration: the settings' margin, or a smaller one where no candidate tracked the
+    /// task within tolerance at it (`crate::config::SEARCH_MARGIN_FALLBACK`); absent in skills
+    /// written before it existed.
+    #[serde(default)]
+    pub search_margin_deg: Option<f64>,
     /// The joint path the configuration search tracked along the task from `q` (rows in
     /// `joint_names` order) at the phases `posture_phases` (decreasing from 1): a playback
     /// can steer its redundancy (null space, eq. 30) along it, away from the joint limits and
@@ -90,6 +96,7 @@ impl InitialConfiguration {
             naive: r.naive.clone(),
             candidates: r.candidates,
             feasible: r.feasible,
+            search_margin_deg: Some(r.margin_deg),
             posture,
             posture_phases,
         }

@@ -310,6 +310,12 @@ impl PyInitialConfiguration {
     fn candidates(&self) -> (usize, usize) {
         (self.0.candidates, self.0.feasible)
     }
+    /// The joint-limit margin the search kept while tracking [deg]: the settings' margin, or a
+    /// smaller one where no candidate tracked the task at it (None in older skills).
+    #[getter]
+    fn search_margin_deg(&self) -> Option<f64> {
+        self.0.search_margin_deg
+    }
     fn __repr__(&self) -> String {
         format!(
             "InitialConfiguration({} joints, limit margin {:.1} deg ({}), manipulability {:.3})",

@@ -224,6 +224,9 @@ class InitialConfiguration:
     @property
     def candidates(self) -> tuple[int, int]:
         """Candidates the search tried, and how many were feasible."""
+    @property
+    def search_margin_deg(self) -> float | None:
+        """The joint-limit margin the search kept while tracking [deg] (None in older skills)."""
 
 @final
 class Refinement:
