@@ -535,10 +535,10 @@ pub fn optimise(
     let naive = Ik::new(model, settings)?.run(&HOME_Q, path, Mode::Naive)?;
     let total = settings.torso_grid.len() * settings.seeds_per_torso;
     let mut done = 0;
-    let mut result = None;
-    for (pass, fraction) in SEARCH_MARGIN_FALLBACK.into_iter().enumerate() {
+    let mut pass = 0;
+    loop {
         let at = ConfigSettings {
-            margin_deg: settings.margin_deg * fraction,
+            margin_deg: settings.margin_deg * SEARCH_MARGIN_FALLBACK[pass],
             ..settings.clone()
         };
         let planned = total * (pass + 1);
@@ -546,20 +546,18 @@ pub fn optimise(
             done += 1;
             progress(done, planned)
         })?;
-        result = Some((chosen, feasible, at.margin_deg));
-        if feasible > 0 {
-            break;
+        if feasible > 0 || pass + 1 == SEARCH_MARGIN_FALLBACK.len() {
+            return Ok(ConfigResult {
+                joint_names: model.joint_names(),
+                chosen,
+                naive,
+                candidates: total,
+                feasible,
+                margin_deg: at.margin_deg,
+            });
         }
+        pass += 1;
     }
-    let (chosen, feasible, margin_deg) = result.expect("SEARCH_MARGIN_FALLBACK is not empty");
-    Ok(ConfigResult {
-        joint_names: model.joint_names(),
-        chosen,
-        naive,
-        candidates: total,
-        feasible,
-        margin_deg,
-    })
 }
 
 /// One pass of the global search at `settings.margin_deg`: the best candidate by [`score`]
