@@ -261,7 +261,7 @@ def main(argv=None) -> int:
     print(f"paced teach sessions ({len(paced)}): overruns per 50 ms window {rate['reencode']:.2f} while re-encoding "
           f"({total['overruns_in_reencode_windows']} in {total['reencode_windows']}), {rate['other']:.2f} otherwise "
           f"({total['overruns_elsewhere']} in {total['other_windows']}); re-encode ms paced: median "
-          f"{np.median(paced_ms):.2f}, max {max(paced_ms):.2f}")
+          f"{np.median(paced_ms) if paced_ms else float('nan'):.2f}, max {max(paced_ms, default=float('nan')):.2f}")
 
     results = []
     if not a.fixture_only:
