@@ -140,6 +140,9 @@ def test_skill_typed_access_edit_save_and_load(learned, tmp_path):
     np.testing.assert_array_equal(ic.q, raw["initial_configuration"]["q"])
     assert list(ic.by_name()) == raw["initial_configuration"]["joint_names"]
     assert ic.posture.shape == (len(ic.posture_phases), 15)
+    # the margin the configuration search kept (6 deg unless it had to fall back)
+    assert ic.search_margin_deg == raw["initial_configuration"]["search_margin_deg"]
+    assert ic.search_margin_deg in (6.0, 3.0, 0.0)
     assert skill.spread["p_a"].shape == (len(raw["spread"]["phase"]), 3)
     assert skill.provenance["robot"] == raw["provenance"]["robot"]
     assert skill.tau == pytest.approx(skill.dmp.tau) and not skill.is_refined
