@@ -255,8 +255,8 @@ def main(argv=None) -> int:
         print(f"paced teach session {i}: {json.dumps(r)}")
     total = {key: sum(r[key] for r in paced) for key in ("overruns_in_reencode_windows", "reencode_windows",
                                                           "overruns_elsewhere", "other_windows")}
-    rate = {w: total[f"overruns_{o}"] / max(total[f"{w}_windows"], 1)
-            for w, o in (("reencode", "in_reencode_windows"), ("other", "elsewhere"))}
+    rate = {"reencode": total["overruns_in_reencode_windows"] / max(total["reencode_windows"], 1),
+            "other": total["overruns_elsewhere"] / max(total["other_windows"], 1)}
     paced_ms = [x for r in paced for x in r["reencode_ms"]]
     print(f"paced teach sessions ({len(paced)}): overruns per 50 ms window {rate['reencode']:.2f} while re-encoding "
           f"({total['overruns_in_reencode_windows']} in {total['reencode_windows']}), {rate['other']:.2f} otherwise "

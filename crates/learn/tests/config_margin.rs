@@ -3,8 +3,8 @@
 use pbd_dualarm::{cooperative_jacobians, Data, Pose};
 use pbd_learn::config::{optimise, ConfigSettings, HOME_Q, SEARCH_MARGIN_FALLBACK};
 
-/// Both TCP poses along a joint path that sweeps left joint 2 from its home value to
-/// `inside_deg` inside its lower limit (with the elbow and wrist moving along).
+/// Both TCP poses along a joint path that sweeps left joint 2 alone from its home value to
+/// `inside_deg` inside its lower limit, and the joint's index.
 fn path_to_the_limit(model: &pbd_dualarm::Model, inside_deg: f64) -> (Vec<[Pose; 2]>, usize) {
     let j2 = model.joint_index("left_joint_2").unwrap();
     let lo = model.joints[j2].lower;
