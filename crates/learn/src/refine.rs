@@ -242,6 +242,10 @@ pub struct PathTangents {
     pub dirs: Vec<[f64; 12]>,
     /// Per sample and chord (`t`, `s`): the samples its search read (inclusive).
     reads: Vec<[(usize, usize); 2]>,
+    /// Per chord and sample: each task's path length from the start, an upper bound of every
+    /// chord between two samples (`[|p_a|, |p_r|]` in m, `[|w_a|, |w_r|]` in rad), so that a
+    /// search skips the samples too near to reach `min_step` (pauses, slow turns) unread.
+    lengths: [Vec<[f64; 2]>; 2],
     min_step: [f64; 2],
 }
 
@@ -251,8 +255,10 @@ impl PathTangents {
         let mut t = PathTangents {
             dirs: vec![[0.0; 12]; n],
             reads: vec![[(0, 0); 2]; n],
+            lengths: [vec![[0.0; 2]; n], vec![[0.0; 2]; n]],
             min_step,
         };
+        t.measure(poses);
         for k in 0..n {
             t.compute(poses, k);
         }
@@ -265,11 +271,37 @@ impl PathTangents {
         if changed.is_empty() {
             return;
         }
+        self.measure(poses);
         for k in 0..poses.len().min(self.dirs.len()) {
             let touched = |&(lo, hi): &(usize, usize)| lo < changed.end && hi >= changed.start;
             if self.reads[k].iter().any(touched) {
                 self.compute(poses, k);
             }
+        }
+    }
+
+    /// The path lengths of [`PathTangents::lengths`]; a turn's angle is bounded by its
+    /// half-angle sine `s` as `2 s / sqrt(1 - s^2)` (no logarithm needed for a bound).
+    fn measure(&mut self, poses: &[CoopPose]) {
+        let angle = |a: &Quat, b: &Quat| {
+            let s2 = (*a * b.conj()).vector().norm_squared();
+            if s2 < 0.5 {
+                2.0 * (s2 / (1.0 - s2)).sqrt()
+            } else {
+                std::f64::consts::PI
+            }
+        };
+        for k in 1..poses.len().min(self.dirs.len()) {
+            let (a, b) = (&poses[k - 1], &poses[k]);
+            let [p, w] = &mut self.lengths;
+            p[k] = [
+                p[k - 1][0] + (b.p_a - a.p_a).norm(),
+                p[k - 1][1] + (b.p_r - a.p_r).norm(),
+            ];
+            w[k] = [
+                w[k - 1][0] + angle(&b.q_a, &a.q_a),
+                w[k - 1][1] + angle(&b.q_r, &a.q_r),
+            ];
         }
     }
 
@@ -288,12 +320,22 @@ impl PathTangents {
                 }
             };
             let norm = |v: &[f64; 6]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-            let far = |v: &[f64; 6]| norm(v) >= self.min_step[which];
+            let min = self.min_step[which];
+            let far = |j: usize| norm(&d(j)) >= min;
+            // the chord between samples i < j is at most the path length between them, which
+            // grows with j - i: the samples nearer than that cannot be far (the margin covers
+            // the rounding of the sums)
+            let lengths = &self.lengths[which];
+            let may_reach = |i: &[f64; 2], j: &[f64; 2]| {
+                ((j[0] - i[0]).powi(2) + (j[1] - i[1]).powi(2)).sqrt() * (1.0 + 1e-9) >= min
+            };
+            let ahead = k + 1 + lengths[k + 1..].partition_point(|j| !may_reach(&lengths[k], j));
+            let behind = lengths[..k].partition_point(|i| may_reach(i, &lengths[k]));
             // ahead of the sample, else behind it (the path's end), else nothing moves
-            let (found, reads) = match (k + 1..n).map(|j| (j, d(j))).find(|(_, v)| far(v)) {
-                Some((j, v)) => (Some(v), (k, j)),
-                None => match (0..k).rev().map(|j| (j, d(j))).find(|(_, v)| far(v)) {
-                    Some((j, v)) => (Some(v.map(|x| -x)), (j, n - 1)),
+            let (found, reads) = match (ahead..n).find(|&j| far(j)) {
+                Some(j) => (Some(d(j)), (k, j)),
+                None => match (0..behind).rev().find(|&j| far(j)) {
+                    Some(j) => (Some(d(j).map(|x| -x)), (j, n - 1)),
                     None => (None, (0, n - 1)),
                 },
             };
@@ -887,6 +929,64 @@ mod tests {
         t.update(&path.poses, 0..0);
         assert_eq!(t.dirs, before);
     }
+
+    #[test]
+    fn tangents_skip_only_samples_that_cannot_reach_the_step() {
+        // oracle: every sample ahead (then behind) tried in turn with the exact chord
+        let exhaustive = |poses: &[CoopPose], min: [f64; 2]| -> Vec<[f64; 12]> {
+            let chord = |k: usize, j: usize| -> [[f64; 6]; 2] {
+                let (a, b) = (task_position(&poses[k]), task_position(&poses[j]));
+                let wa = rotation_error(&poses[j].q_a, &poses[k].q_a);
+                let wr = rotation_error(&poses[j].q_r, &poses[k].q_r);
+                [
+                    std::array::from_fn(|i| b[i] - a[i]),
+                    [wa.x, wa.y, wa.z, wr.x, wr.y, wr.z],
+                ]
+            };
+            let norm = |v: &[f64; 6]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            (0..poses.len())
+                .map(|k| {
+                    let mut out = [0.0; 12];
+                    for w in 0..2 {
+                        let far = |j: &usize| norm(&chord(k, *j)[w]) >= min[w];
+                        let v = match (k + 1..poses.len()).find(far) {
+                            Some(j) => chord(k, j)[w],
+                            None => (0..k)
+                                .rev()
+                                .find(far)
+                                .map_or([0.0; 6], |j| chord(k, j)[w].map(|x| -x)),
+                        };
+                        let l = norm(&v);
+                        if l > 0.0 {
+                            out[6 * w..6 * w + 6].copy_from_slice(&v.map(|x| x / l));
+                        }
+                    }
+                    out
+                })
+                .collect()
+        };
+        // moves and pauses, a slow turn, a turn back and forth, a stretch that never turns
+        let poses: Vec<CoopPose> = (0..300)
+            .map(|k| {
+                let u = k as f64;
+                let x = 0.4 + 0.002 * (u.min(80.0) + (u - 150.0).max(0.0));
+                let angle = if k < 200 {
+                    0.0004 * u + 0.02 * (u / 9.0).sin()
+                } else {
+                    0.08
+                };
+                pose(x, angle)
+            })
+            .collect();
+        for step in [[0.03, 0.03], [0.015, 0.005], [0.5, 1.0]] {
+            assert_eq!(
+                PathTangents::new(&poses, step).dirs,
+                exhaustive(&poses, step),
+                "{step:?}"
+            );
+        }
+    }
+
     #[test]
     fn estimator_recovers_a_spring_and_its_contact_point() {
         let mut e = StiffnessEstimator::new(EstimatorSettings::default()).unwrap();
