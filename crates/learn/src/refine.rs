@@ -327,14 +327,14 @@ impl PathTangents {
             // the rounding of the sums)
             let lengths = &self.lengths[which];
             let may_reach = |i: &[f64; 2], j: &[f64; 2]| {
-                ((j[0] - i[0]).powi(2) + (j[1] - i[1]).powi(2)).sqrt() * (1.0 + 1e-9) >= min
+                ((j[0] - i[0]).powi(2) + (j[1] - i[1]).powi(2)) * (1.0 + 1e-9) >= min * min
             };
             let ahead = k + 1 + lengths[k + 1..].partition_point(|j| !may_reach(&lengths[k], j));
-            let behind = lengths[..k].partition_point(|i| may_reach(i, &lengths[k]));
+            let behind = || lengths[..k].partition_point(|i| may_reach(i, &lengths[k]));
             // ahead of the sample, else behind it (the path's end), else nothing moves
             let (found, reads) = match (ahead..n).find(|&j| far(j)) {
                 Some(j) => (Some(d(j)), (k, j)),
-                None => match (0..behind).rev().find(|&j| far(j)) {
+                None => match (0..behind()).rev().find(|&j| far(j)) {
                     Some(j) => (Some(d(j).map(|x| -x)), (j, n - 1)),
                     None => (None, (0, n - 1)),
                 },
