@@ -705,6 +705,12 @@ pub struct PlayConfig {
     /// (eq. 34) goes through [s], 0..=5 (0: none; a stiffness that jumps up injects energy; a
     /// drop is followed at once).
     pub stiffness_filter_s: f64,
+    /// How far ahead along the skill the adapted stiffness of the absolute and the relative
+    /// task reads the learned `Sigma(x)` [s of the skill's nominal time], each 0..=2 (0: at
+    /// the phase only): `K` of eq. 34 uses the largest `Sigma` over that stretch, so it is
+    /// down before a contact that comes earlier than it came while teaching
+    /// (docs/playback.md).
+    pub stiffness_lead_s: [f64; 2],
     /// Rotational stiffness of the absolute and relative task [N m/rad], 0.1..=1e4 (not
     /// adapted: the estimator of eq. 25 is positional).
     pub k_rot: f64,
@@ -741,6 +747,7 @@ impl Default for PlayConfig {
             kappa: 1000.0,
             floor: 100.0,
             stiffness_filter_s: 0.1,
+            stiffness_lead_s: [0.0, 0.3],
             k_rot: 60.0,
             w_a_schedule: true,
             force_gain: [0.0; 12],
@@ -773,6 +780,8 @@ impl PlayConfig {
                 ("kappa", self.kappa, 1.0, 1e5),
                 ("floor", self.floor, 1e-3, self.kappa),
                 ("stiffness_filter_s", self.stiffness_filter_s, 0.0, 5.0),
+                ("stiffness_lead_s[0]", self.stiffness_lead_s[0], 0.0, 2.0),
+                ("stiffness_lead_s[1]", self.stiffness_lead_s[1], 0.0, 2.0),
                 ("k_rot", self.k_rot, 0.1, 1e4),
                 ("velocity_fraction", self.velocity_fraction, 0.01, 1.0),
                 ("k_posture", self.k_posture, 0.0, 50.0),

@@ -304,9 +304,10 @@ fn adapted_stiffness_drops_with_eq_34_and_rises_through_its_filter() {
         .collect();
     skill.refinement.stiffness = Some(PhaseSignal::fit(&settings, &phases, &values, 6).unwrap());
     let path = write(&skill, "step.json");
+    // at the phase only (no lead): the filter alone shapes K
     let k_rx = |filter: f64| {
         let text = format!(
-            "mode = \"play\"\n[play]\nskill = {path:?}\nmove_min_s = 0.2\nsettle_s = 0.0\nstiffness_filter_s = {filter}\n"
+            "mode = \"play\"\n[play]\nskill = {path:?}\nmove_min_s = 0.2\nsettle_s = 0.0\nstiffness_filter_s = {filter}\nstiffness_lead_s = [0.0, 0.0]\n"
         );
         let mut ctrl = Controller::new(&Config::from_toml(&text, "test").unwrap()).unwrap();
         let q = start_q(&skill);
@@ -353,6 +354,71 @@ fn adapted_stiffness_drops_with_eq_34_and_rises_through_its_filter() {
         lag > 100.0,
         "the rise after tick {rise} lagged by {lag} N/m"
     );
+}
+
+#[test]
+fn a_stiffness_lead_lowers_k_that_much_nominal_time_earlier_per_task() {
+    let model = model();
+    let mut skill = lfo_skill(&model);
+    let settings = *skill.dmp.settings();
+    // Sigma_a,x and Sigma_r,x: 900 N/m between phases 0.93 and 0.97, 0 before and after
+    let phases: Vec<f64> = (0..200).map(|k| 0.9 + 0.1 * k as f64 / 199.0).collect();
+    let values: Vec<f64> = phases
+        .iter()
+        .flat_map(|&x| {
+            let s = if (0.93..0.97).contains(&x) {
+                900.0
+            } else {
+                0.0
+            };
+            [s, 0.0, 0.0, s, 0.0, 0.0]
+        })
+        .collect();
+    skill.refinement.stiffness = Some(PhaseSignal::fit(&settings, &phases, &values, 6).unwrap());
+    let path = write(&skill, "lead.json");
+    let (tau, alpha) = (skill.dmp.tau(), settings.alpha_x);
+    let time = |x: f64| tau / alpha * (1.0 / x).ln();
+    // per run: the phase at which K_a,x and K_r,x first drop below 500 N/m
+    let drops = |lead: [f64; 2]| {
+        let text = format!(
+            "mode = \"play\"\n[play]\nskill = {path:?}\nmove_min_s = 0.2\nsettle_s = 0.0\nstiffness_lead_s = {lead:?}\n"
+        );
+        let mut ctrl = Controller::new(&Config::from_toml(&text, "test").unwrap()).unwrap();
+        let run = run(
+            &mut ctrl,
+            &model,
+            &start_q(&skill),
+            (1.6 / DT) as usize,
+            |_, _, _| {},
+        );
+        assert_eq!(run.allocs, 0);
+        let drop = |axis: usize| {
+            run.refs
+                .iter()
+                .find(|r| r.phase < 1.0 && r.stiffness[axis] < 500.0)
+                .map(|r| r.phase)
+                .expect("eq. 34 lowered K")
+        };
+        (drop(0), drop(6))
+    };
+    let (a0, r0) = drops([0.0, 0.0]);
+    let lead = 0.5 * time(r0);
+    let (a1, r1) = drops([0.0, lead]);
+    // the absolute task reads Sigma at the phase: unchanged
+    assert_eq!(a1, a0);
+    // the relative one drops `lead` of nominal time earlier, to the resolution of the
+    // phases it reads ahead (lead / 8) and a tick
+    let earlier = time(r0) - time(r1);
+    println!("K_r,x drops {earlier:.4} s of nominal time earlier with a lead of {lead:.4} s");
+    assert!(
+        earlier <= lead + 1e-3 && earlier >= lead * 7.0 / 8.0 - 1e-3,
+        "{earlier} for a lead of {lead}"
+    );
+    // bounds are typed configuration errors naming the task
+    let e = Config::from_toml("[play]\nstiffness_lead_s = [0.0, 3.0]\n", "t")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("play.stiffness_lead_s[1]"), "{e}");
 }
 
 #[test]

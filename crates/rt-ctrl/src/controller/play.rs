@@ -29,6 +29,9 @@ use crate::config::{PlayConfig, NU_SCALE_MAX};
 use crate::logger::{EventKind, ReferenceSample};
 use crate::wire::{PlantState, MAX_JOINTS};
 
+/// Phases at which `Sigma(x)` is read ahead of the robot over `[play] stiffness_lead_s`.
+const STIFFNESS_LEAD_SAMPLES: usize = 8;
+
 /// The positional axes of the extended task `[p_a, w_a, p_r, w_r]` (what eq. 34 adapts).
 const POSITION_AXES: [usize; 6] = [0, 1, 2, 6, 7, 8];
 
@@ -301,6 +304,31 @@ impl Play {
             // a fit may dip below zero between samples: no negative environment stiffness
             for (s, val) in self.sigma.iter_mut().zip(&v[..6]) {
                 *s = val.max(0.0);
+            }
+            // anticipation: per task the largest Sigma over the next `stiffness_lead_s` of
+            // nominal time (eq. 10), so the stiffness is down before a contact that comes
+            // earlier than it came while teaching
+            let dmp = &self.skill.dmp;
+            let lead = cfg.stiffness_lead_s[0].max(cfg.stiffness_lead_s[1]);
+            let step = (-dmp.settings().alpha_x * lead
+                / (dmp.tau() * STIFFNESS_LEAD_SAMPLES as f64))
+                .exp();
+            let mut ahead = x;
+            let samples = if lead > 0.0 {
+                STIFFNESS_LEAD_SAMPLES
+            } else {
+                0
+            };
+            for i in 1..=samples {
+                ahead = (ahead * step).max(dmp.final_phase());
+                let t_ahead = lead * i as f64 / STIFFNESS_LEAD_SAMPLES as f64;
+                if Self::eval(&self.skill.stiffness, ahead, &mut self.scratch, &mut v[..6]) {
+                    for (j, (s, val)) in self.sigma.iter_mut().zip(&v[..6]).enumerate() {
+                        if t_ahead <= cfg.stiffness_lead_s[j / 3] {
+                            *s = s.max(*val);
+                        }
+                    }
+                }
             }
         } else {
             self.sigma = [0.0; 6];
