@@ -6,7 +6,7 @@
 //! for another robot is refused with the joints named. The played speed keeps the posture path
 //! within a share of the joint velocity limits.
 
-use pbd_dmp::PhaseSignal;
+use pbd_dmp::{DmpSettings, PhaseSignal};
 use pbd_dualarm::{Data, Model};
 use pbd_learn::Skill;
 use pbd_rt_ctrl::config::Config;
@@ -283,13 +283,10 @@ fn unrefined_skill_plays_plainly_with_a_warning_and_foreign_skill_is_refused() {
         .contains("play.skill"));
 }
 
-#[test]
-fn adapted_stiffness_drops_with_eq_34_and_rises_through_its_filter() {
-    let model = model();
-    let mut skill = lfo_skill(&model);
-    let settings = *skill.dmp.settings();
-    // Sigma_r,x: 900 N/m between phases 0.97 and 0.93, 0 before and after (fitted, so smooth
-    // steps): K_r,x = kappa - Sigma drops, then rises again
+/// A learned `Sigma(x)` of 900 N/m along x of the absolute and/or the relative task
+/// (`[absolute, relative]`) between phases 0.93 and 0.97, 0 elsewhere on 0.9..1 (fitted, so
+/// smooth steps).
+fn sigma_step(settings: &DmpSettings, tasks: [bool; 2]) -> PhaseSignal {
     let phases: Vec<f64> = (0..200).map(|k| 0.9 + 0.1 * k as f64 / 199.0).collect();
     let values: Vec<f64> = phases
         .iter()
@@ -299,10 +296,21 @@ fn adapted_stiffness_drops_with_eq_34_and_rises_through_its_filter() {
             } else {
                 0.0
             };
-            [0.0, 0.0, 0.0, s, 0.0, 0.0]
+            let on = tasks.map(|t| if t { s } else { 0.0 });
+            [on[0], 0.0, 0.0, on[1], 0.0, 0.0]
         })
         .collect();
-    skill.refinement.stiffness = Some(PhaseSignal::fit(&settings, &phases, &values, 6).unwrap());
+    PhaseSignal::fit(settings, &phases, &values, 6).unwrap()
+}
+
+#[test]
+fn adapted_stiffness_drops_with_eq_34_and_rises_through_its_filter() {
+    let model = model();
+    let mut skill = lfo_skill(&model);
+    let settings = *skill.dmp.settings();
+    // Sigma_r,x: 900 N/m between phases 0.97 and 0.93, 0 before and after (fitted, so smooth
+    // steps): K_r,x = kappa - Sigma drops, then rises again
+    skill.refinement.stiffness = Some(sigma_step(&settings, [false, true]));
     let path = write(&skill, "step.json");
     // at the phase only (no lead): the filter alone shapes K
     let k_rx = |filter: f64| {
@@ -362,19 +370,7 @@ fn a_stiffness_lead_lowers_k_that_much_nominal_time_earlier_per_task() {
     let mut skill = lfo_skill(&model);
     let settings = *skill.dmp.settings();
     // Sigma_a,x and Sigma_r,x: 900 N/m between phases 0.93 and 0.97, 0 before and after
-    let phases: Vec<f64> = (0..200).map(|k| 0.9 + 0.1 * k as f64 / 199.0).collect();
-    let values: Vec<f64> = phases
-        .iter()
-        .flat_map(|&x| {
-            let s = if (0.93..0.97).contains(&x) {
-                900.0
-            } else {
-                0.0
-            };
-            [s, 0.0, 0.0, s, 0.0, 0.0]
-        })
-        .collect();
-    skill.refinement.stiffness = Some(PhaseSignal::fit(&settings, &phases, &values, 6).unwrap());
+    skill.refinement.stiffness = Some(sigma_step(&settings, [true, true]));
     let path = write(&skill, "lead.json");
     let (tau, alpha) = (skill.dmp.tau(), settings.alpha_x);
     let time = |x: f64| tau / alpha * (1.0 / x).ln();
