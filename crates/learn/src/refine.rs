@@ -244,7 +244,8 @@ pub struct PathTangents {
     reads: Vec<[(usize, usize); 2]>,
     /// Per chord and sample: each task's path length from the start, an upper bound of every
     /// chord between two samples (`[|p_a|, |p_r|]` in m, `[|w_a|, |w_r|]` in rad), so that a
-    /// search skips the samples too near to reach `min_step` (pauses, slow turns) unread.
+    /// search skips the samples too near to reach `min_step` (pauses, slow turns) without
+    /// computing their chords.
     lengths: [Vec<[f64; 2]>; 2],
     min_step: [f64; 2],
 }
