@@ -195,15 +195,15 @@ impl TransformationSystem for VectorSystem {
                       y: &[f64],
                       v: &[f64],
                       a: &[f64],
-                      start: &[f64],
-                      goal: &[f64]| {
+                      start: &Vec<f64>,
+                      goal: &Vec<f64>| {
             // eq. 6 solved for f with z = tau v and tau dz/dt = tau^2 a
             let targets: Vec<f64> = (0..y.len())
                 .map(|i| tau * tau * a[i] - az * (bz * (goal[i % dim] - y[i]) - tau * v[i]))
                 .collect();
             Self {
-                start: start.to_vec(),
-                goal: goal.to_vec(),
+                start: start.clone(),
+                goal: goal.clone(),
                 weights: regression.solve(&targets, dim),
             }
         };
