@@ -118,6 +118,7 @@ fn basis_for(s: &DmpSettings) -> Result<RbfBasis, DmpError> {
 pub struct DmpFitter {
     settings: DmpSettings,
     times: Vec<f64>,
+    reversed_times: Vec<f64>,
     tau: f64,
     basis: RbfBasis,
     regression: PhaseRegression,
@@ -159,6 +160,7 @@ impl DmpFitter {
         Ok(DmpFitter {
             settings,
             times: times.to_vec(),
+            reversed_times,
             tau,
             basis,
             regression,
@@ -169,16 +171,25 @@ impl DmpFitter {
     /// Fits both directions to `samples` (one per time of [`DmpFitter::new`]).
     pub fn fit<S: TransformationSystem>(&self, samples: &[S::Sample]) -> Result<Dmp<S>, DmpError> {
         check_len("samples", self.times.len(), samples.len())?;
-        let samples: Vec<&S::Sample> = samples.iter().collect();
-        let (forward, reverse) = S::fit(
+        let forward_samples: Vec<&S::Sample> = samples.iter().collect();
+        let forward = S::fit(
             &FitContext {
                 settings: &self.settings,
                 times: &self.times,
                 tau: self.tau,
                 regression: &self.regression,
-                reverse_regression: self.reverse_regression.as_ref().unwrap_or(&self.regression),
             },
-            &samples,
+            &forward_samples,
+        )?;
+        let reversed_samples: Vec<&S::Sample> = samples.iter().rev().collect();
+        let reverse = S::fit(
+            &FitContext {
+                settings: &self.settings,
+                times: &self.reversed_times,
+                tau: self.tau,
+                regression: self.reverse_regression.as_ref().unwrap_or(&self.regression),
+            },
+            &reversed_samples,
         )?;
         Ok(Dmp {
             settings: self.settings,

@@ -14,8 +14,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt::Debug;
 use std::ops::Range;
 
-/// What every system sees while it fits its weights to one demonstration and to its time
-/// reversal (footnote 2).
+/// What every system sees while it fits its weights to one demonstration.
 pub struct FitContext<'a> {
     pub settings: &'a DmpSettings,
     /// Strictly increasing sample times (checked).
@@ -24,20 +23,6 @@ pub struct FitContext<'a> {
     pub tau: f64,
     /// The forcing-term regression over the samples' phases (eq. 13-14).
     pub regression: &'a crate::PhaseRegression,
-    /// The same over the phases of the reversed demonstration (samples in reverse order at
-    /// times `t_0 + t_{K-1} - t_{K-1-k}`).
-    pub reverse_regression: &'a crate::PhaseRegression,
-}
-
-/// The rows (`dim` values each) of `values` in reverse order, times `sign`: what a sampled
-/// derivative becomes when the demonstration is played backwards (velocities change sign,
-/// accelerations do not). Exact for [`differentiate`]'s weighted slopes on any grid: the
-/// reversed grid's intervals are the forward ones in reverse order.
-fn reversed_rows(values: &[f64], dim: usize, sign: f64) -> Vec<f64> {
-    values
-        .rchunks_exact(dim)
-        .flat_map(|row| row.iter().map(move |v| sign * v))
-        .collect()
 }
 
 /// The normalised activations at the current phase, shared by every system of a DMP.
@@ -70,10 +55,8 @@ pub trait TransformationSystem: Clone + Debug + Serialize + DeserializeOwned {
 
     /// A name for the file format, e.g. `"cartesian"`.
     fn kind() -> String;
-    /// Fits start, goal and weights to `samples` taken at `ctx.times` (the forward system)
-    /// and to the same samples played backwards (the reverse system of footnote 2), whose
-    /// derivatives are the forward ones mirrored: `(forward, reverse)`.
-    fn fit(ctx: &FitContext<'_>, samples: &[&Self::Sample]) -> Result<(Self, Self), DmpError>;
+    /// Fits start, goal and weights to `samples` taken at `ctx.times`.
+    fn fit(ctx: &FitContext<'_>, samples: &[&Self::Sample]) -> Result<Self, DmpError>;
     /// At the start pose with zero velocity.
     fn start_state(&self) -> Self::State;
     /// One semi-implicit Euler step of eq. 6-9 with `h = |nu| dt / tau`.
@@ -161,7 +144,7 @@ impl TransformationSystem for VectorSystem {
         "vector".into()
     }
 
-    fn fit(ctx: &FitContext<'_>, samples: &[&Vec<f64>]) -> Result<(Self, Self), DmpError> {
+    fn fit(ctx: &FitContext<'_>, samples: &[&Vec<f64>]) -> Result<Self, DmpError> {
         let dim = samples.first().map_or(0, |s| s.len());
         if dim == 0 {
             return Err(DmpError::LengthMismatch {
@@ -189,34 +172,17 @@ impl TransformationSystem for VectorSystem {
         }
         let v = differentiate(ctx.times, &y, dim);
         let a = differentiate(ctx.times, &v, dim);
-        let (start, goal) = (samples[0], samples[samples.len() - 1]);
+        let goal = samples[samples.len() - 1].clone();
         let (az, bz, tau) = (ctx.settings.alpha_z, ctx.settings.beta_z, ctx.tau);
-        let system = |regression: &crate::PhaseRegression,
-                      y: &[f64],
-                      v: &[f64],
-                      a: &[f64],
-                      start: &Vec<f64>,
-                      goal: &Vec<f64>| {
-            // eq. 6 solved for f with z = tau v and tau dz/dt = tau^2 a
-            let targets: Vec<f64> = (0..y.len())
-                .map(|i| tau * tau * a[i] - az * (bz * (goal[i % dim] - y[i]) - tau * v[i]))
-                .collect();
-            Self {
-                start: start.clone(),
-                goal: goal.clone(),
-                weights: regression.solve(&targets, dim),
-            }
-        };
-        let forward = system(ctx.regression, &y, &v, &a, start, goal);
-        let reverse = system(
-            ctx.reverse_regression,
-            &reversed_rows(&y, dim, 1.0),
-            &reversed_rows(&v, dim, -1.0),
-            &reversed_rows(&a, dim, 1.0),
+        // eq. 6 solved for f with z = tau v and tau dz/dt = tau^2 a
+        let targets: Vec<f64> = (0..y.len())
+            .map(|i| tau * tau * a[i] - az * (bz * (goal[i % dim] - y[i]) - tau * v[i]))
+            .collect();
+        Ok(Self {
+            start: samples[0].clone(),
             goal,
-            start,
-        );
-        Ok((forward, reverse))
+            weights: ctx.regression.solve(&targets, dim),
+        })
     }
 
     fn start_state(&self) -> VectorState {
@@ -327,47 +293,33 @@ impl TransformationSystem for OrientationSystem {
         "orientation".into()
     }
 
-    fn fit(ctx: &FitContext<'_>, samples: &[&Quat]) -> Result<(Self, Self), DmpError> {
+    fn fit(ctx: &FitContext<'_>, samples: &[&Quat]) -> Result<Self, DmpError> {
         let omega = angular_velocities(ctx.times, samples);
         let domega = differentiate(ctx.times, &omega, 3);
+        let goal = *samples[samples.len() - 1];
         let (az, bz, tau) = (ctx.settings.alpha_z, ctx.settings.beta_z, ctx.tau);
-        let system = |regression: &crate::PhaseRegression,
-                      samples: &[&Quat],
-                      omega: &[f64],
-                      domega: &[f64]| {
-            let (start, goal) = (*samples[0], *samples[samples.len() - 1]);
-            // the goal error continued backwards from the goal (0 there) along the demonstration
-            let mut errors = vec![Vector3::zeros(); samples.len()];
-            let mut next = Vector3::zeros();
-            for (k, q) in samples.iter().enumerate().rev() {
-                next = unwrap_rotation(&rotation_error(&goal, q), &next);
-                errors[k] = next;
+        // the goal error continued backwards from the goal (0 there) along the demonstration
+        let mut errors = vec![Vector3::zeros(); samples.len()];
+        let mut next = Vector3::zeros();
+        for (k, q) in samples.iter().enumerate().rev() {
+            next = unwrap_rotation(&rotation_error(&goal, q), &next);
+            errors[k] = next;
+        }
+        let mut targets = Vec::with_capacity(samples.len() * 3);
+        for (k, e) in errors.iter().enumerate() {
+            // eq. 8 solved for f
+            for d in 0..3 {
+                let i = 3 * k + d;
+                targets.push(tau * tau * domega[i] - az * (bz * e[d] - tau * omega[i]));
             }
-            let mut targets = Vec::with_capacity(samples.len() * 3);
-            for (k, e) in errors.iter().enumerate() {
-                // eq. 8 solved for f
-                for d in 0..3 {
-                    let i = 3 * k + d;
-                    targets.push(tau * tau * domega[i] - az * (bz * e[d] - tau * omega[i]));
-                }
-            }
-            let e0 = errors[0];
-            Self {
-                start,
-                goal,
-                weights: regression.solve(&targets, 3),
-                start_error: Some([e0.x, e0.y, e0.z]),
-            }
-        };
-        let forward = system(ctx.regression, samples, &omega, &domega);
-        let reversed: Vec<&Quat> = samples.iter().rev().copied().collect();
-        let reverse = system(
-            ctx.reverse_regression,
-            &reversed,
-            &reversed_rows(&omega, 3, -1.0),
-            &reversed_rows(&domega, 3, 1.0),
-        );
-        Ok((forward, reverse))
+        }
+        let e0 = errors[0];
+        Ok(Self {
+            start: *samples[0],
+            goal,
+            weights: ctx.regression.solve(&targets, 3),
+            start_error: Some([e0.x, e0.y, e0.z]),
+        })
     }
 
     fn start_state(&self) -> OrientationState {
@@ -427,18 +379,13 @@ impl<A: TransformationSystem, B: TransformationSystem> TransformationSystem for 
         format!("pair({},{})", A::kind(), B::kind())
     }
 
-    fn fit(ctx: &FitContext<'_>, samples: &[&Self::Sample]) -> Result<(Self, Self), DmpError> {
+    fn fit(ctx: &FitContext<'_>, samples: &[&Self::Sample]) -> Result<Self, DmpError> {
         let (a, b): (Vec<&A::Sample>, Vec<&B::Sample>) =
             samples.iter().map(|(a, b)| (a, b)).unzip();
-        let (first, first_reverse) = A::fit(ctx, &a)?;
-        let (second, second_reverse) = B::fit(ctx, &b)?;
-        Ok((
-            Self { first, second },
-            Self {
-                first: first_reverse,
-                second: second_reverse,
-            },
-        ))
+        Ok(Self {
+            first: A::fit(ctx, &a)?,
+            second: B::fit(ctx, &b)?,
+        })
     }
 
     fn start_state(&self) -> Self::State {

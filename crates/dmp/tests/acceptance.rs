@@ -345,44 +345,6 @@ fn non_uniform_time_stamps_are_handled() {
     assert!(worst <= 1e-3);
 }
 
-/// The reverse system (footnote 2) mirrors the forward fit's derivatives instead of
-/// differentiating again; oracle: the forward system of an independent fit to the reversed
-/// demonstration (samples in reverse order at times `t_0 + t_{K-1} - t_{K-1-k}`), on a
-/// non-uniform grid so that the mirrored interval weights matter.
-#[test]
-fn the_reverse_system_is_the_fit_of_the_reversed_demonstration() {
-    let (t, p, q) = smooth_demo(2.0, 500.0);
-    let keep: Vec<usize> = (0..t.len()).filter(|k| k % 3 != 1 || k % 7 == 0).collect();
-    let tt: Vec<f64> = keep.iter().map(|&k| t[k]).collect();
-    let samples = cartesian_samples(
-        &keep.iter().map(|&k| p[k]).collect::<Vec<_>>(),
-        &keep.iter().map(|&k| q[k]).collect::<Vec<_>>(),
-    )
-    .unwrap();
-    let (t0, t1) = (tt[0], tt[tt.len() - 1]);
-    let reversed_times: Vec<f64> = tt.iter().rev().map(|t| t0 + t1 - t).collect();
-    let reversed_samples: Vec<_> = samples.iter().rev().cloned().collect();
-    let settings = DmpSettings::default();
-    let both = CartesianDmp::fit(settings, &tt, &samples).unwrap();
-    let oracle = CartesianDmp::fit(settings, &reversed_times, &reversed_samples).unwrap();
-    let (mine, theirs) = (both.reverse(), oracle.forward());
-    let mut worst: f64 = 0.0;
-    for (a, b) in mine.weights().iter().zip(theirs.weights()) {
-        let scale = b.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-        for (x, y) in a.iter().zip(b) {
-            worst = worst.max((x - y).abs() / scale);
-        }
-    }
-    println!("reverse weights against the reversed demo's fit: {worst:.2e} (relative)");
-    assert!(worst <= 1e-9, "{worst}");
-    assert_eq!(mine.first.start(), theirs.first.start());
-    assert_eq!(mine.first.goal(), theirs.first.goal());
-    assert_eq!(mine.second.start(), theirs.second.start());
-    assert_eq!(mine.second.goal(), theirs.second.goal());
-    let (e1, e2) = (mine.second.start_error(), theirs.second.start_error());
-    assert!((e1 - e2).norm() <= 1e-12, "{e1} {e2}");
-}
-
 #[test]
 fn a_step_too_long_and_absurd_loaded_values_are_typed_errors() {
     let (dmp, _, _, _) = fit_smooth_demo(DmpSettings::default());
