@@ -187,6 +187,9 @@ pub struct Play {
     /// Evaluation buffers of the phase signals (no allocation on the tick).
     scratch: Vec<f64>,
     sigma: [f64; 6],
+    /// The phase factor between two of the `STIFFNESS_LEAD_SAMPLES` phases read ahead over
+    /// the longer of `stiffness_lead_s` (eq. 10; `None` without a lead).
+    lead_step: Option<f64>,
     f_desired: Vector12,
     f_fed_desired: Vector12,
     f_fed_measured: Vector12,
@@ -227,6 +230,9 @@ impl Play {
             .limit_speed(tau, alpha_x, &v_max, cfg.velocity_fraction);
         let state = skill.dmp.start_state();
         let start_q = skill.start_q;
+        let lead = cfg.stiffness_lead_s[0].max(cfg.stiffness_lead_s[1]);
+        let lead_step =
+            (lead > 0.0).then(|| (-alpha_x * lead / (tau * STIFFNESS_LEAD_SAMPLES as f64)).exp());
         Play {
             skill,
             cfg: cfg.clone(),
@@ -244,6 +250,7 @@ impl Play {
             nu: 0.0,
             scratch: vec![0.0; n_basis],
             sigma: [0.0; 6],
+            lead_step,
             f_desired: Vector12::zeros(),
             f_fed_desired: Vector12::zeros(),
             f_fed_measured: Vector12::zeros(),
@@ -308,24 +315,17 @@ impl Play {
             // anticipation: per task the largest Sigma over the next `stiffness_lead_s` of
             // nominal time (eq. 10), so the stiffness is down before a contact that comes
             // earlier than it came while teaching
-            let dmp = &self.skill.dmp;
-            let lead = cfg.stiffness_lead_s[0].max(cfg.stiffness_lead_s[1]);
-            let step = (-dmp.settings().alpha_x * lead
-                / (dmp.tau() * STIFFNESS_LEAD_SAMPLES as f64))
-                .exp();
-            let mut ahead = x;
-            let samples = if lead > 0.0 {
-                STIFFNESS_LEAD_SAMPLES
-            } else {
-                0
-            };
-            for i in 1..=samples {
-                ahead = (ahead * step).max(dmp.final_phase());
-                let t_ahead = lead * i as f64 / STIFFNESS_LEAD_SAMPLES as f64;
-                if Self::eval(&self.skill.stiffness, ahead, &mut self.scratch, &mut v[..6]) {
-                    for (j, (s, val)) in self.sigma.iter_mut().zip(&v[..6]).enumerate() {
-                        if t_ahead <= cfg.stiffness_lead_s[j / 3] {
-                            *s = s.max(*val);
+            if let Some(step) = self.lead_step {
+                let lead = cfg.stiffness_lead_s[0].max(cfg.stiffness_lead_s[1]);
+                let mut ahead = x;
+                for i in 1..=STIFFNESS_LEAD_SAMPLES {
+                    ahead = (ahead * step).max(self.skill.dmp.final_phase());
+                    let t_ahead = lead * i as f64 / STIFFNESS_LEAD_SAMPLES as f64;
+                    if Self::eval(&self.skill.stiffness, ahead, &mut self.scratch, &mut v[..6]) {
+                        for (j, (s, val)) in self.sigma.iter_mut().zip(&v[..6]).enumerate() {
+                            if t_ahead <= cfg.stiffness_lead_s[j / 3] {
+                                *s = s.max(*val);
+                            }
                         }
                     }
                 }
