@@ -23,7 +23,9 @@ checked against the calibration fixture's known springs.
 2. **Refinement** over the seeds: the LfO skill of each synthetic demonstration set, the
    teaching session of `examples/demo_teach.py`, the refined skill played autonomously;
    reports passes, cycles, teaching time (simulated), success, path error at both insertion
-   points and the re-encode time.
+   points and the re-encode time, then a table of each seed's path error at the relative and
+   the absolute insertion point, LfO and refined (`insertion_path_error_mm` is the mean of the
+   refined pair over the seeds that assemble).
 
 3. **Overruns** (`--paced-runs`, 5 by default): the fixture's press at 2 kHz wall clock
    (`--paced`) with four turns on the way, each blended and re-encoded by the teaching worker
@@ -274,6 +276,9 @@ def main(argv=None) -> int:
             learn.learn(demos.demos).save(str(lfo))
             try:
                 r = teach.run_refinement(a.binary, lfo, d, f"{a.prefix}-{seed}", report=lambda _: None)
+                e = r["insertion_errors"]
+                # position errors [mm] at each insertion point: [LfO, refined]
+                r["path_error_mm"] = {n: [round(e["lfo"][n][0], 2), round(e["refined"][n][0], 2)] for n in e["refined"]}
                 r = {k: v for k, v in r.items() if k not in ("insertion_errors", "figures")}
             except (RuntimeError, subprocess.TimeoutExpired) as e:  # a session that died: a failure
                 r = {"success": False, "error": str(e)[-300:]}
@@ -282,6 +287,16 @@ def main(argv=None) -> int:
             print(f"seed {seed}: " + json.dumps(r))
     n = len(results)
     ok = sum(1 for r in results if r["success"])
+    table = [r for r in results if "path_error_mm" in r]
+    if table:
+        print("path error at the insertion points, LfO -> refined [mm] (docs/teaching.md):")
+        for r in table:
+            pe = r["path_error_mm"]
+            print(f"  seed {r['seed']:>4}: relative {pe['relative'][0]:5.2f} -> {pe['relative'][1]:5.2f}  absolute "
+                  f"{pe['absolute'][0]:5.2f} -> {pe['absolute'][1]:5.2f}  {'assembles' if r['success'] else 'fails'}")
+        for name in ("relative", "absolute"):
+            print(f"  mean {name}: {np.mean([r['path_error_mm'][name][0] for r in table]):.2f} -> "
+                  f"{np.mean([r['path_error_mm'][name][1] for r in table]):.2f}")
     def mx(key):
         vals = [r[key] for r in results if r.get(key) is not None]
         return max(vals) if vals else float("nan")
