@@ -276,9 +276,9 @@ def main(argv=None) -> int:
             learn.learn(demos.demos).save(str(lfo))
             try:
                 r = teach.run_refinement(a.binary, lfo, d, f"{a.prefix}-{seed}", report=lambda _: None)
-                e = r["insertion_errors"]
+                ie = r["insertion_errors"]
                 # position errors [mm] at each insertion point: [LfO, refined]
-                r["path_error_mm"] = {n: [round(e["lfo"][n][0], 2), round(e["refined"][n][0], 2)] for n in e["refined"]}
+                r["path_error_mm"] = {n: [round(ie["lfo"][n][0], 2), round(ie["refined"][n][0], 2)] for n in ie["refined"]}
                 r = {k: v for k, v in r.items() if k not in ("insertion_errors", "figures")}
             except (RuntimeError, subprocess.TimeoutExpired) as e:  # a session that died: a failure
                 r = {"success": False, "error": str(e)[-300:]}
