@@ -53,8 +53,8 @@ class Variant:
 #: speed instead of the learned ``nu(x)``
 VARIANTS = {
     "lfo": Variant("lfo", "lfo", {}, "learning from observation only"),
-    "fixed": Variant("fixed", "refined", {"adapt_stiffness": False, "w_a_schedule": False},
-                     "refined, K = kappa, W_a = I"),
+    "fixed": Variant("fixed", "refined", {"adapt_stiffness": False, "w_a_schedule": False, "contact_s": 0.0},
+                     "refined, K = kappa, W_a = I, no slow-down at contacts"),
     "adaptive": Variant("adaptive", "refined", {}, "refined, adapted K, W_a schedule"),
     "nominal_speed": Variant("nominal_speed", "refined", {"learned_speed": False},
                              "refined and adapted, at the demonstration's speed"),

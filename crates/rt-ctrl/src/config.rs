@@ -711,6 +711,14 @@ pub struct PlayConfig {
     /// down before a contact that comes earlier than it came while teaching
     /// (docs/playback.md).
     pub stiffness_lead_s: [f64; 2],
+    /// Largest `nu` around the onset of a contact the learned `Sigma(x)` of the absolute and
+    /// of the relative task shows, each 0.05..=4 (4: no cap): from `stiffness_lead_s` of the
+    /// task before the onset to `contact_s` after it (a contact's impact grows with the speed
+    /// it is met at; docs/playback.md).
+    pub contact_nu: [f64; 2],
+    /// How long after a learned contact's onset the speed stays at most `contact_nu` [s of
+    /// the skill's nominal time], 0..=5 (0: no such cap).
+    pub contact_s: f64,
     /// Rotational stiffness of the absolute and relative task [N m/rad], 0.1..=1e4 (not
     /// adapted: the estimator of eq. 25 is positional).
     pub k_rot: f64,
@@ -748,6 +756,8 @@ impl Default for PlayConfig {
             floor: 100.0,
             stiffness_filter_s: 0.1,
             stiffness_lead_s: [0.0, 0.3],
+            contact_nu: [0.8, 0.8],
+            contact_s: 0.8,
             k_rot: 60.0,
             w_a_schedule: true,
             force_gain: [0.0; 12],
@@ -782,6 +792,9 @@ impl PlayConfig {
                 ("stiffness_filter_s", self.stiffness_filter_s, 0.0, 5.0),
                 ("stiffness_lead_s[0]", self.stiffness_lead_s[0], 0.0, 2.0),
                 ("stiffness_lead_s[1]", self.stiffness_lead_s[1], 0.0, 2.0),
+                ("contact_nu[0]", self.contact_nu[0], 0.05, NU_SCALE_MAX),
+                ("contact_nu[1]", self.contact_nu[1], 0.05, NU_SCALE_MAX),
+                ("contact_s", self.contact_s, 0.0, 5.0),
                 ("k_rot", self.k_rot, 0.1, 1e4),
                 ("velocity_fraction", self.velocity_fraction, 0.01, 1.0),
                 ("k_posture", self.k_posture, 0.0, 50.0),

@@ -4,7 +4,8 @@
 //! from the learned environment stiffness and the `W_a` schedule, allocation-free. A skill
 //! without refinement data plays with `nu = 1`, `K = kappa`, `W_a = I` and a warning; a skill
 //! for another robot is refused with the joints named. The played speed keeps the posture path
-//! within a share of the joint velocity limits.
+//! within a share of the joint velocity limits, and slows down around the onset of a sustained
+//! learned contact.
 
 use pbd_dmp::{DmpSettings, PhaseSignal};
 use pbd_dualarm::{Data, Model};
@@ -481,4 +482,107 @@ fn the_played_speed_keeps_the_posture_path_within_the_velocity_limits() {
         .map(|w| (w[1].1 - w[0].1).abs())
         .fold(0.0f64, f64::max);
     assert!(jump < 0.01, "nu jumped by {jump} in one tick");
+}
+
+/// A learned `Sigma_r,x` of 3000 N/m over each of the phase stretches `on` (descending pairs),
+/// 0 elsewhere on 0.4..1 (fitted, so smooth steps).
+fn sigma_stretches(settings: &DmpSettings, on: &[(f64, f64)]) -> PhaseSignal {
+    let phases: Vec<f64> = (0..400).map(|k| 0.4 + 0.6 * k as f64 / 399.0).collect();
+    let values: Vec<f64> = phases
+        .iter()
+        .flat_map(|&x| {
+            let s = if on.iter().any(|(hi, lo)| (*lo..*hi).contains(&x)) {
+                3000.0
+            } else {
+                0.0
+            };
+            [0.0, 0.0, 0.0, s, 0.0, 0.0]
+        })
+        .collect();
+    PhaseSignal::fit(settings, &phases, &values, 6).unwrap()
+}
+
+#[test]
+fn the_speed_is_capped_around_the_onset_of_a_sustained_learned_contact_only() {
+    let model = model();
+    let mut skill = lfo_skill(&model);
+    let settings = *skill.dmp.settings();
+    skill.refinement.nu = Some(PhaseSignal::constant(&settings, &[1.0]).unwrap());
+    // a burst of 0.11 s of nominal time at phases 0.90-0.88 (the estimator reading a push: no
+    // contact) and a sustained contact of 1.1 s from phase 0.75 on
+    skill.refinement.stiffness = Some(sigma_stretches(&settings, &[(0.90, 0.88), (0.75, 0.60)]));
+    let path = write(&skill, "contact.json");
+    let (tau, alpha) = (skill.dmp.tau(), settings.alpha_x);
+    let time = |x: f64| tau / alpha * (1.0 / x).ln();
+    let (lead, after, cap) = (0.2, 0.3, 0.5);
+    // velocity_fraction 0.8: nu = 1 needs the posture path below the velocity limit
+    let played = |contact_s: f64| {
+        let text = format!(
+            "mode = \"play\"\n[play]\nskill = {path:?}\nmove_min_s = 0.2\nsettle_s = 0.0\nvelocity_fraction = 0.8\nstiffness_lead_s = [0.0, {lead}]\ncontact_nu = [4.0, {cap}]\ncontact_s = {contact_s}\n"
+        );
+        let mut ctrl = Controller::new(&Config::from_toml(&text, "test").unwrap()).unwrap();
+        let run = run(
+            &mut ctrl,
+            &model,
+            &start_q(&skill),
+            (3.8 / DT) as usize,
+            |_, _, _| {},
+        );
+        assert_eq!(run.allocs, 0);
+        run.refs
+            .iter()
+            .filter(|r| r.phase < 1.0)
+            .map(|r| (time(r.phase), r.nu))
+            .collect::<Vec<_>>()
+    };
+    let (capped, free) = (played(after), played(0.0));
+    // without the cap, nu = 1 throughout
+    assert!(free.iter().all(|(_, nu)| (nu - 1.0).abs() < 1e-9));
+    // the onset is found at a posture sample (up to their largest spacing in nominal time)
+    // of the fitted step (sharp to 0.1 s); the limit reaches the cap from 1 within
+    // (1 - cap) / SPEED_LIMIT_SLEW (2 per nominal second) before the window and leaves it as
+    // slowly after
+    let phases = &skill.initial_configuration.posture_phases;
+    let gap = phases
+        .windows(2)
+        .map(|w| time(w[1]) - time(w[0]))
+        .fold(0.0f64, f64::max);
+    let (margin, ramp) = (gap + 0.1, (1.0 - cap) / 2.0);
+    let onset = time(0.75);
+    let (from, to) = (onset - lead, onset + after);
+    let mut inside = 0;
+    for &(t, nu) in &capped {
+        if t > from + margin && t < to - margin {
+            assert!(
+                nu <= cap + 1e-9,
+                "nu {nu} at {t:.3} s, inside the window {from:.3}..{to:.3}"
+            );
+            inside += 1;
+        } else if t < from - margin - ramp || t > to + margin + ramp {
+            assert!(
+                (nu - 1.0).abs() < 1e-9,
+                "nu {nu} at {t:.3} s, outside the window"
+            );
+        }
+    }
+    assert!(
+        capped.last().unwrap().0 > time(0.62),
+        "the run ends before the contact's end"
+    );
+    assert!(inside > 300, "{inside} ticks inside the window");
+    // no step in the speed
+    let jump = capped
+        .windows(2)
+        .map(|w| (w[1].1 - w[0].1).abs())
+        .fold(0.0f64, f64::max);
+    assert!(jump < 0.01, "nu jumped by {jump} in one tick");
+    // bounds are typed configuration errors naming the task
+    let e = Config::from_toml("[play]\ncontact_nu = [0.0, 0.8]\n", "t")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("play.contact_nu[0]"), "{e}");
+    let e = Config::from_toml("[play]\ncontact_s = 6.0\n", "t")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("play.contact_s"), "{e}");
 }

@@ -80,14 +80,16 @@ impl PosturePath {
     /// velocity limits `v_max` (wire order). Between two samples the path moves joint `j` by
     /// `dq_j` in the nominal time `dt`; played at `nu` that is the speed `nu |dq_j| / dt`, so
     /// the stretch allows `nu <= fraction min_j v_j dt / |dq_j|`. A sample takes the lower
-    /// limit of its two stretches, then the limits are lowered so that they change by at most
-    /// [`SPEED_LIMIT_SLEW`] per nominal second.
+    /// limit of its two stretches and of its entry of `caps` (one per sample, or empty: none),
+    /// then the limits are lowered so that they change by at most [`SPEED_LIMIT_SLEW`] per
+    /// nominal second.
     pub(super) fn limit_speed(
         &mut self,
         tau: f64,
         alpha_x: f64,
         v_max: &[f64; MAX_JOINTS],
         fraction: f64,
+        caps: &[f64],
     ) {
         let n = self.phases.len();
         if n < 2 {
@@ -113,7 +115,10 @@ impl PosturePath {
         let mut limit: Vec<f64> = (0..n)
             .map(|k| {
                 let before = if k > 0 { stretch[k - 1] } else { f64::INFINITY };
-                before.min(stretch.get(k).copied().unwrap_or(f64::INFINITY))
+                let cap = caps.get(k).copied().unwrap_or(f64::INFINITY);
+                before
+                    .min(stretch.get(k).copied().unwrap_or(f64::INFINITY))
+                    .min(cap)
             })
             .collect();
         for k in 0..n - 1 {

@@ -9,7 +9,9 @@
 //!   `F_d` (eq. 29; off by default);
 //! - the skill's gripper events and its posture path in the null space (as mode `dmp`);
 //! - the speed never above what keeps the posture path within `velocity_fraction` of the
-//!   joint velocity limits ([`PosturePath::limit_speed`]), whatever `nu(x)` and `nu_scale` ask.
+//!   joint velocity limits ([`PosturePath::limit_speed`]), whatever `nu(x)` and `nu_scale` ask,
+//!   and at most `contact_nu` of a task around the onsets of the contacts the learned `Sigma(x)` shows
+//!   ([`contact_speed_caps`]): a contact's impact grows with the speed it is met at.
 //!
 //! At the end of the phase it holds the skill's final pose. A skill without refinement data
 //! plays at `nu = 1` with `K = kappa` and `W_a = I` (a warning at load).
@@ -34,6 +36,62 @@ const STIFFNESS_LEAD_SAMPLES: usize = 8;
 
 /// The positional axes of the extended task `[p_a, w_a, p_r, w_r]` (what eq. 34 adapts).
 const POSITION_AXES: [usize; 6] = [0, 1, 2, 6, 7, 8];
+
+/// The shortest stretch of nominal time [s] over which a task's learned `Sigma(x)` must stay
+/// at the stiffness floor's level (`kappa - floor`, eq. 34) to count as a contact whose onset
+/// the robot approaches at `[play] contact_nu` (shorter bursts are the estimator reading a
+/// teaching push, docs/playback.md).
+const CONTACT_MIN_S: f64 = 0.5;
+
+/// Off the loop: the speed cap of each sample at `phases` (decreasing) from the learned
+/// environment stiffness `sigma` (`[Sigma_a, Sigma_r]`): around every onset of a contact, a
+/// task's largest axis of `Sigma` rising to `kappa - floor` and staying there for at least
+/// [`CONTACT_MIN_S`] of nominal time (eq. 10, `tau`, `alpha_x`), the samples from
+/// `stiffness_lead_s` of that task before the onset to `contact_s` after it are capped at
+/// that task's `contact_nu`; elsewhere infinity. A contact present from the first sample has no onset.
+fn contact_speed_caps(
+    phases: &[f64],
+    sigma: &PhaseSignal,
+    tau: f64,
+    alpha_x: f64,
+    cfg: &PlayConfig,
+) -> Vec<f64> {
+    let mut caps = vec![f64::INFINITY; phases.len()];
+    if cfg.contact_s <= 0.0 || phases.is_empty() || sigma.dim() != 6 {
+        return caps;
+    }
+    let time = |x: f64| tau / alpha_x * (1.0 / x.max(1e-12)).ln();
+    let t: Vec<f64> = phases.iter().map(|&x| time(x)).collect();
+    let values: Vec<Vec<f64>> = phases
+        .iter()
+        .map(|&x| sigma.eval(x).unwrap_or_else(|_| vec![0.0; 6]))
+        .collect();
+    let level = cfg.kappa - cfg.floor;
+    for task in 0..2 {
+        let on: Vec<bool> = values
+            .iter()
+            .map(|v| v[3 * task..3 * task + 3].iter().any(|s| *s >= level))
+            .collect();
+        let mut k = 1;
+        while k < on.len() {
+            if !on[k] || on[k - 1] {
+                k += 1;
+                continue;
+            }
+            let end = (k..on.len()).take_while(|&j| on[j]).last().unwrap_or(k);
+            if t[end] - t[k] >= CONTACT_MIN_S {
+                let (from, to) = (t[k] - cfg.stiffness_lead_s[task], t[k] + cfg.contact_s);
+                for (cap, tj) in caps.iter_mut().zip(&t) {
+                    if (from..=to).contains(tj) {
+                        *cap = cap.min(cfg.contact_nu[task]);
+                    }
+                }
+            }
+            k = end + 1;
+        }
+    }
+    caps
+}
 
 /// A skill as play mode needs it (loaded and checked off the loop).
 pub struct PlaySkill {
@@ -225,9 +283,12 @@ impl Play {
                 .map_or(f64::INFINITY, |&k| model.joints[k].velocity)
         });
         let (tau, alpha_x) = (skill.dmp.tau(), skill.dmp.settings().alpha_x);
+        let caps = skill.stiffness.as_ref().map_or_else(Vec::new, |sigma| {
+            contact_speed_caps(&skill.posture.phases, sigma, tau, alpha_x, cfg)
+        });
         skill
             .posture
-            .limit_speed(tau, alpha_x, &v_max, cfg.velocity_fraction);
+            .limit_speed(tau, alpha_x, &v_max, cfg.velocity_fraction, &caps);
         let state = skill.dmp.start_state();
         let start_q = skill.start_q;
         let lead = cfg.stiffness_lead_s[0].max(cfg.stiffness_lead_s[1]);
