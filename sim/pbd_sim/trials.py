@@ -55,9 +55,9 @@ VARIANTS = {
     "lfo": Variant("lfo", "lfo", {}, "learning from observation only"),
     "fixed": Variant("fixed", "refined", {"adapt_stiffness": False, "w_a_schedule": False, "contact_s": 0.0},
                      "refined, K = kappa, W_a = I, no slow-down at contacts"),
-    "adaptive": Variant("adaptive", "refined", {}, "refined, adapted K, W_a schedule"),
+    "adaptive": Variant("adaptive", "refined", {}, "refined, adapted K, W_a schedule, slowed at contacts"),
     "nominal_speed": Variant("nominal_speed", "refined", {"learned_speed": False},
-                             "refined and adapted, at the demonstration's speed"),
+                             "refined and adapted, at the demonstration's speed (slowed at contacts)"),
 }
 
 #: ``[gains]`` and ``[payload]`` of every trial: the controller's default gains and the tubes'

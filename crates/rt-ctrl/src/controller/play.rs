@@ -10,8 +10,8 @@
 //! - the skill's gripper events and its posture path in the null space (as mode `dmp`);
 //! - the speed never above what keeps the posture path within `velocity_fraction` of the
 //!   joint velocity limits ([`PosturePath::limit_speed`]), whatever `nu(x)` and `nu_scale` ask,
-//!   and at most `contact_nu` of a task around the onsets of the contacts the learned `Sigma(x)` shows
-//!   ([`contact_speed_caps`]): a contact's impact grows with the speed it is met at.
+//!   and at most a task's `contact_nu` around the onsets of the contacts its learned `Sigma(x)`
+//!   shows ([`contact_speed_caps`]): a contact's impact grows with the speed it is met at.
 //!
 //! At the end of the phase it holds the skill's final pose. A skill without refinement data
 //! plays at `nu = 1` with `K = kappa` and `W_a = I` (a warning at load).
@@ -48,7 +48,8 @@ const CONTACT_MIN_S: f64 = 0.5;
 /// task's largest axis of `Sigma` rising to `kappa - floor` and staying there for at least
 /// [`CONTACT_MIN_S`] of nominal time (eq. 10, `tau`, `alpha_x`), the samples from
 /// `stiffness_lead_s` of that task before the onset to `contact_s` after it are capped at
-/// that task's `contact_nu`; elsewhere infinity. A contact present from the first sample has no onset.
+/// that task's `contact_nu`; elsewhere infinity. A contact present from the first sample has
+/// no onset.
 fn contact_speed_caps(
     phases: &[f64],
     sigma: &PhaseSignal,
