@@ -37,6 +37,12 @@ pub struct PosturePath {
 /// slower stretch ahead lowers the limit this gradually before it, so `nu` never steps.
 pub const SPEED_LIMIT_SLEW: f64 = 2.0;
 
+/// The nominal time [s] at which a DMP of duration `tau` and phase rate `alpha_x` reaches
+/// phase `x` (eq. 10: `tau / alpha_x ln(1 / x)`).
+pub(super) fn nominal_time(x: f64, tau: f64, alpha_x: f64) -> f64 {
+    tau / alpha_x * (1.0 / x.max(1e-12)).ln()
+}
+
 impl PosturePath {
     /// The samples around phase `x` and the share `u` of the way between them (the same
     /// sample twice, `u = 0`, beyond the ends); `None` when empty.
@@ -96,7 +102,7 @@ impl PosturePath {
             self.speed_limit.clear();
             return;
         }
-        let time = |x: f64| tau / alpha_x * (1.0 / x.max(1e-12)).ln();
+        let time = |x: f64| nominal_time(x, tau, alpha_x);
         let stretch: Vec<f64> = (0..n - 1)
             .map(|k| {
                 let dt = time(self.phases[k + 1]) - time(self.phases[k]);

@@ -22,7 +22,8 @@ use pbd_dualarm::{adapted_stiffness_matrix, ControlGains, Matrix12, Model, Refer
 use pbd_learn::Skill;
 
 use super::dmp::{
-    dmp_state_reference, give_gripper_events, gripper_steps, posture_path, GripperStep, PosturePath,
+    dmp_state_reference, give_gripper_events, gripper_steps, nominal_time, posture_path,
+    GripperStep, PosturePath,
 };
 use super::robot::{DampingSchedule, OwnLaw, Robot};
 use super::simple::Joint;
@@ -61,8 +62,10 @@ fn contact_speed_caps(
     if cfg.contact_s <= 0.0 || phases.is_empty() || sigma.dim() != 6 {
         return caps;
     }
-    let time = |x: f64| tau / alpha_x * (1.0 / x.max(1e-12)).ln();
-    let t: Vec<f64> = phases.iter().map(|&x| time(x)).collect();
+    let t: Vec<f64> = phases
+        .iter()
+        .map(|&x| nominal_time(x, tau, alpha_x))
+        .collect();
     let values: Vec<Vec<f64>> = phases
         .iter()
         .map(|&x| sigma.eval(x).unwrap_or_else(|_| vec![0.0; 6]))
