@@ -9,7 +9,11 @@
 //!   stacks the TCP Jacobians (eq. 26; the TCP targets are the exact inverse of eq. 1-5 of
 //!   the nominal) and `e` the TCP pose errors (rotation vectors `2 log(q* conj(q))`).
 //! - *Global*: a grid of torso angles times perturbed elbow/redundancy seeds; each candidate
-//!   is solved to the task's start pose and then tracked along the whole path; the candidate
+//!   is solved to the task's start pose (torso held), brought to rest there in the task's
+//!   null space (the joint centring with the torso free, so that the tracked path has no
+//!   start-up transient: it moved the torso, the slowest joint, 0.3 rad over the first
+//!   0.6 s of the skill, and the posture path's joint speeds cap a playback's `nu`,
+//!   docs/playback.md) and then tracked along the whole path; the candidate
 //!   with the best worst-case joint-limit margin and manipulability (and a tracking error
 //!   within tolerance) wins. Where no candidate tracks the task within tolerance at the
 //!   margin `m`, the search runs again at `m / 2`, then at 0 (the limits themselves): a task
@@ -74,8 +78,10 @@ pub struct ConfigSettings {
     pub max_step: f64,
     /// Weight of orientation errors relative to position errors (m/rad).
     pub orientation_weight: f64,
-    /// QP iterations per path sample while tracking, and to reach the start pose.
+    /// QP iterations per path sample while tracking.
     pub track_iterations: usize,
+    /// QP iterations to reach the start pose (torso held), and as many again to come to rest
+    /// there in the null space.
     pub start_iterations: usize,
     /// A candidate is feasible if its tracking error stays below these.
     pub max_position_error: f64,
@@ -427,7 +433,8 @@ impl<'a> Ik<'a> {
         best
     }
 
-    /// Solves to the start pose from `seed`, then tracks `path`.
+    /// Solves to the start pose from `seed`, brings the redundancy to rest there, then
+    /// tracks `path`.
     fn run(
         &mut self,
         seed: &[f64],
@@ -448,6 +455,13 @@ impl<'a> Ik<'a> {
             .collect();
         for _ in 0..self.s.start_iterations {
             self.step(&mut q, &path[0], mode, &torso, false)?;
+        }
+        // then at rest in the null space at the start pose, where the tracking's centring
+        // would take it over the first samples (the naive baseline has no centring)
+        if mode == Mode::Qp {
+            for _ in 0..self.s.start_iterations {
+                self.step(&mut q, &path[0], mode, &[], true)?;
+            }
         }
         let q0 = q.clone();
         let mut rep = PathReport {
@@ -602,9 +616,9 @@ fn search(
 }
 
 /// Tracks `path` from the configuration `q0` (first solved to the path's start pose with the
-/// torso kept, then followed) with the QP differential IK, or with plain damped least squares
-/// when `naive`: how a configuration chosen on one path (the learned one) fares on another
-/// (e.g. the ground-truth task that refinement converges to).
+/// torso kept and brought to rest there, then followed) with the QP differential IK, or with
+/// plain damped least squares when `naive`: how a configuration chosen on one path (the
+/// learned one) fares on another (e.g. the ground-truth task that refinement converges to).
 pub fn track_from(
     model: &Model,
     q0: &[f64],
