@@ -711,10 +711,10 @@ pub struct PlayConfig {
     /// down before a contact that comes earlier than it came while teaching
     /// (docs/playback.md).
     pub stiffness_lead_s: [f64; 2],
-    /// Largest `nu` around the onset of a contact the learned `Sigma(x)` of the absolute and
-    /// of the relative task shows, each 0.05..=4 (4: no cap): from `stiffness_lead_s` of the
-    /// task before the onset to `contact_s` after it (a contact's impact grows with the speed
-    /// it is met at; docs/playback.md).
+    /// Largest `nu` around the onset of the first contact the learned `Sigma(x)` of the
+    /// absolute and of the relative task shows, each 0.05..=4 (4: no cap): from
+    /// `stiffness_lead_s` of the task before the onset to `contact_s` after it (a contact's
+    /// impact grows with the speed it is met at; docs/playback.md).
     pub contact_nu: [f64; 2],
     /// How long after a learned contact's onset the speed stays at most `contact_nu` [s of
     /// the skill's nominal time], 0..=5 (0: no such cap).
@@ -755,7 +755,7 @@ impl Default for PlayConfig {
             kappa: 1000.0,
             floor: 100.0,
             stiffness_filter_s: 0.1,
-            stiffness_lead_s: [0.0, 0.3],
+            stiffness_lead_s: [0.0, 0.1],
             contact_nu: [0.8, 0.8],
             contact_s: 0.8,
             k_rot: 60.0,

@@ -503,14 +503,18 @@ fn sigma_stretches(settings: &DmpSettings, on: &[(f64, f64)]) -> PhaseSignal {
 }
 
 #[test]
-fn the_speed_is_capped_around_the_onset_of_a_sustained_learned_contact_only() {
+fn the_speed_is_capped_around_the_onset_of_a_tasks_first_sustained_learned_contact_only() {
     let model = model();
     let mut skill = lfo_skill(&model);
     let settings = *skill.dmp.settings();
     skill.refinement.nu = Some(PhaseSignal::constant(&settings, &[1.0]).unwrap());
-    // a burst of 0.11 s of nominal time at phases 0.90-0.88 (the estimator reading a push: no
-    // contact) and a sustained contact of 1.1 s from phase 0.75 on
-    skill.refinement.stiffness = Some(sigma_stretches(&settings, &[(0.90, 0.88), (0.75, 0.60)]));
+    // a burst of 0.11 s of nominal time at phases 0.95-0.93 (the estimator reading a push: no
+    // contact), a sustained contact of 0.7 s from phase 0.85 on, and a second one of 0.9 s
+    // from phase 0.66 on (the parts already joined, their stiffness read again: no cap)
+    skill.refinement.stiffness = Some(sigma_stretches(
+        &settings,
+        &[(0.95, 0.93), (0.85, 0.74), (0.66, 0.55)],
+    ));
     let path = write(&skill, "contact.json");
     let (tau, alpha) = (skill.dmp.tau(), settings.alpha_x);
     let time = |x: f64| tau / alpha * (1.0 / x).ln();
@@ -525,7 +529,7 @@ fn the_speed_is_capped_around_the_onset_of_a_sustained_learned_contact_only() {
             &mut ctrl,
             &model,
             &start_q(&skill),
-            (3.8 / DT) as usize,
+            (4.4 / DT) as usize,
             |_, _, _| {},
         );
         assert_eq!(run.allocs, 0);
@@ -548,7 +552,7 @@ fn the_speed_is_capped_around_the_onset_of_a_sustained_learned_contact_only() {
         .map(|w| time(w[1]) - time(w[0]))
         .fold(0.0f64, f64::max);
     let (margin, ramp) = (gap + 0.1, (1.0 - cap) / 2.0);
-    let onset = time(0.75);
+    let onset = time(0.85);
     let (from, to) = (onset - lead, onset + after);
     let mut inside = 0;
     for &(t, nu) in &capped {
@@ -566,8 +570,8 @@ fn the_speed_is_capped_around_the_onset_of_a_sustained_learned_contact_only() {
         }
     }
     assert!(
-        capped.last().unwrap().0 > time(0.62),
-        "the run ends before the contact's end"
+        capped.last().unwrap().0 > time(0.58),
+        "the run ends before the second contact's window would end"
     );
     assert!(inside > 300, "{inside} ticks inside the window");
     // no step in the speed

@@ -45,12 +45,14 @@ const POSITION_AXES: [usize; 6] = [0, 1, 2, 6, 7, 8];
 const CONTACT_MIN_S: f64 = 0.5;
 
 /// Off the loop: the speed cap of each sample at `phases` (decreasing) from the learned
-/// environment stiffness `sigma` (`[Sigma_a, Sigma_r]`): around every onset of a contact, a
-/// task's largest axis of `Sigma` rising to `kappa - floor` and staying there for at least
-/// [`CONTACT_MIN_S`] of nominal time (eq. 10, `tau`, `alpha_x`), the samples from
+/// environment stiffness `sigma` (`[Sigma_a, Sigma_r]`): around the onset of each task's first
+/// contact, its largest axis of `Sigma` rising to `kappa - floor` and staying there for at
+/// least [`CONTACT_MIN_S`] of nominal time (eq. 10, `tau`, `alpha_x`), the samples from
 /// `stiffness_lead_s` of that task before the onset to `contact_s` after it are capped at
 /// that task's `contact_nu`; elsewhere infinity. A contact present from the first sample has
-/// no onset.
+/// no onset. Later rises of the same task's `Sigma` are the parts already in contact read
+/// again (after the latch the estimator loses the relative stiffness in the transport and
+/// reads it back when the joined tube is loaded, docs/playback.md): they are not capped.
 fn contact_speed_caps(
     phases: &[f64],
     sigma: &PhaseSignal,
@@ -76,25 +78,35 @@ fn contact_speed_caps(
             .iter()
             .map(|v| v[3 * task..3 * task + 3].iter().any(|s| *s >= level))
             .collect();
-        let mut k = 1;
-        while k < on.len() {
-            if !on[k] || on[k - 1] {
-                k += 1;
-                continue;
+        let Some(onset) = first_sustained_onset(&on, &t) else {
+            continue;
+        };
+        let (from, to) = (onset - cfg.stiffness_lead_s[task], onset + cfg.contact_s);
+        for (cap, tj) in caps.iter_mut().zip(&t) {
+            if (from..=to).contains(tj) {
+                *cap = cap.min(cfg.contact_nu[task]);
             }
-            let end = (k..on.len()).take_while(|&j| on[j]).last().unwrap_or(k);
-            if t[end] - t[k] >= CONTACT_MIN_S {
-                let (from, to) = (t[k] - cfg.stiffness_lead_s[task], t[k] + cfg.contact_s);
-                for (cap, tj) in caps.iter_mut().zip(&t) {
-                    if (from..=to).contains(tj) {
-                        *cap = cap.min(cfg.contact_nu[task]);
-                    }
-                }
-            }
-            k = end + 1;
         }
     }
     caps
+}
+
+/// The nominal time `t` of the first sample where `on` turns true after a false one and stays
+/// true for at least [`CONTACT_MIN_S`].
+fn first_sustained_onset(on: &[bool], t: &[f64]) -> Option<f64> {
+    let mut k = 1;
+    while k < on.len() {
+        if !on[k] || on[k - 1] {
+            k += 1;
+            continue;
+        }
+        let end = (k..on.len()).take_while(|&j| on[j]).last().unwrap_or(k);
+        if t[end] - t[k] >= CONTACT_MIN_S {
+            return Some(t[k]);
+        }
+        k = end + 1;
+    }
+    None
 }
 
 /// A skill as play mode needs it (loaded and checked off the loop).
