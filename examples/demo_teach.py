@@ -67,11 +67,13 @@ def refinement_plan(b) -> dict:
 
 
 # the speed pass: the refined path stays as it is (zeta = 0), the robot holds it stiffer than
-# while correcting (per hand 1000 N/m, i.e. K_a = 2000 and K_r = 500 N/m, and 60 N m/rad, the
+# while correcting (per hand 2000 N/m, i.e. K_a = 4000 and K_r = 1000 N/m, and 60 N m/rad, the
 # playback's rotational stiffness: at the teaching stiffness the pushes along the path twisted
-# the hands 16 deg off at A's mouth and the insertion jammed), and the teacher may ask for up
-# to 3 times the demonstration's speed
-SPEED_TEACH = {"zeta": 0.0, "nu_max": 3.0, "k_pos": 1000.0, "k_rot": 60.0}
+# the hands 16 deg off at A's mouth and the insertion jammed; at 1000 N/m per hand the push of
+# up to 30 N that nu = 3 takes (eq. 18) held the hands 35-47 mm ahead of the path, B met A's rim
+# early and the teacher went back and forth at the mouth for 20 s, docs/teaching.md), and the
+# teacher may ask for up to 3 times the demonstration's speed
+SPEED_TEACH = {"zeta": 0.0, "nu_max": 3.0, "k_pos": 2000.0, "k_rot": 60.0}
 #: how far past the end of the absolute insertion the speed pass goes [s of the path]
 SPEED_PAST_END = 0.3
 
