@@ -761,7 +761,7 @@ impl Default for PlayConfig {
             k_rot: 60.0,
             w_a_schedule: true,
             force_gain: [0.0; 12],
-            velocity_fraction: 0.6,
+            velocity_fraction: 0.7,
             k_posture: 6.0,
         }
     }
