@@ -756,7 +756,7 @@ impl Default for PlayConfig {
             floor: 100.0,
             stiffness_filter_s: 0.1,
             stiffness_lead_s: [0.0, 0.1],
-            contact_nu: [0.8, 0.8],
+            contact_nu: [1.0, 0.8],
             contact_s: 0.8,
             k_rot: 60.0,
             w_a_schedule: true,
