@@ -76,18 +76,22 @@ def refinement_plan(b) -> dict:
 SPEED_TEACH = {"zeta": 0.0, "nu_max": 3.0, "k_pos": 2000.0, "k_rot": 60.0}
 #: how far past the end of the absolute insertion the speed pass goes [s of the path]
 SPEED_PAST_END = 0.3
+#: the pace the teacher asks for in the speed pass, in free space and at both insertions
+#: [times the demonstration's] (2 at the insertions plays the embedded skill 0.2 s faster, but
+#: one scene of the 100 trials then fails; docs/teaching.md)
+SPEED_PACE = (3.0, 1.5)
 
 
 def speed_plan(b) -> dict:
     """One sweep from the start to just past the end of the absolute insertion (so the
-    teacher is still at pace there) along the path just taught: 3 times the demonstration's
-    pace in free space, 1.5 times at both insertions; nu(x), the wrenches and the environment
-    stiffness are recorded. No guiding across the path (``correct`` off): the path is taught,
-    and a guiding push towards a pose ahead of the robot drags the parts ahead of the phase
-    (the phase then stalls at the latch). ``b``: the ends of the refined skill's segments (its
-    nominal time, see ``skill_path``)."""
-    profile = [[0.0, 3.0], [b[0] - 0.5, 3.0], [b[0] - 0.1, 1.5], [b[1], 1.5], [b[1] + 0.3, 3.0],
-               [b[2] - 0.4, 3.0], [b[2], 1.5], [b[3] + SPEED_PAST_END, 1.5]]
+    teacher is still at pace there) along the path just taught, at ``SPEED_PACE``; nu(x), the
+    wrenches and the environment stiffness are recorded. No guiding across the path
+    (``correct`` off): the path is taught, and a guiding push towards a pose ahead of the robot
+    drags the parts ahead of the phase (the phase then stalls at the latch). ``b``: the ends
+    of the refined skill's segments (its nominal time, see ``skill_path``)."""
+    fast, insert = SPEED_PACE
+    profile = [[0.0, fast], [b[0] - 0.5, fast], [b[0] - 0.1, insert], [b[1], insert], [b[1] + 0.3, fast],
+               [b[2] - 0.4, fast], [b[2], insert], [b[3] + SPEED_PAST_END, insert]]
     return {"steps": [
         {"action": "pause", "duration": 3.7},
         {"action": "advance", "to": b[3] + SPEED_PAST_END, "correct": False, "timeout": 25.0, "speed_profile": profile},
