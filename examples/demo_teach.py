@@ -94,7 +94,8 @@ def speed_plan(b) -> dict:
                [b[2] - 0.4, fast], [b[2], insert], [b[3] + SPEED_PAST_END, insert]]
     return {"steps": [
         {"action": "pause", "duration": 3.7},
-        {"action": "advance", "to": b[3] + SPEED_PAST_END, "correct": False, "timeout": 25.0, "speed_profile": profile},
+        {"action": "advance", "to": b[3] + SPEED_PAST_END, "correct": False, "timeout": 25.0, "speed_profile": profile,
+         "stall_end": b[3]},
         {"action": "pause", "duration": 0.3},
     ], "config": OPERATOR}
 
@@ -342,12 +343,13 @@ def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: st
         speed_mcap = out / "speed.mcap"
         o2 = p2["operator"]
         sweep = [r for r in o2["log"] if r["action"] == "advance"] or o2["log"][-1:]
-        r = {**sweep[-1], "s_start": sweep[0]["s_start"], "timed_out": any(x["timed_out"] for x in sweep)}
+        r = {**sweep[-1], "s_start": sweep[0]["s_start"], "timed_out": any(x["timed_out"] for x in sweep),
+             "stalled": any(x.get("stalled", False) for x in sweep)}
         res["teach_time_s"] += p2["sim_time"]
         res["reencode_ms"] += reencode_ms(speed_mcap)
         report(f"teach: speed pass on the refined skill: {p2['sim_time']:.1f} s simulated, progress "
                f"{r['s_start']:.2f} -> {r['s_end']:.2f} (target {taught['boundaries'][3] + SPEED_PAST_END:.1f}), timed out "
-               f"{r['timed_out']}, direction changes {s2['teach']['cycles']} (zeta = 0: the path stays), latched "
+               f"{r['timed_out']}, ended on the seat's stall {r['stalled']}, direction changes {s2['teach']['cycles']} (zeta = 0: the path stays), latched "
                f"{p2['latched']}, seat {p2['seat']['success']}")
     sk_final = json.loads(final.read_text())
     target = out / "refined_skill.json"

@@ -25,7 +25,8 @@ Inputs
   rate relative to the truth path's timing (1 = as fast as the truth path); ``speed_profile``:
   piecewise-linear wanted speed against progress ``[[s, v], ...]`` (instead of ``speed``);
   ``correct``: also push across the path toward the true poses (default false). Optional per
-  step: ``timeout`` [s], ``push`` (feed-forward push at speed 1 [N]).
+  step: ``timeout`` [s], ``push`` (feed-forward push at speed 1 [N]), ``stall_end`` (advance:
+  the progress from which a stall ends the step, below).
 
 Behaviour
 ---------
@@ -54,7 +55,9 @@ Every ``every`` plant ticks (default 10 = 5 ms) the operator
    jumps.
 
 A step ends when progress reaches ``to`` (advance: ``s >= to``; retreat: ``s <= to``) or after
-its timeout (recorded as a timeout), ``pause`` after ``duration`` (zero wanted wrench: the
+its timeout (recorded as a timeout), or, past an advance's ``stall_end``, when progress stalls
+(less than ``jam_progress`` over ``jam_window``: recorded as ``stalled``; a person stops pushing a
+part that is seated and goes no further), ``pause`` after ``duration`` (zero wanted wrench: the
 output decays through the filter). During an ``advance`` with ``correct``, no progress of
 ``jam_progress`` (1 mm of truth-path length) over ``jam_window`` (1.5 s) outside the truth path's
 own pauses is a jam: the operator backs off (``backoff`` s of progress back) and retries, at most
@@ -285,6 +288,7 @@ class Step:
     duration: float | None = None
     timeout: float | None = None
     push: float | None = None
+    stall_end: float | None = None
 
     def wanted_speed(self, s: float) -> float:
         if self.speed_profile is not None:
@@ -316,7 +320,7 @@ def parse_step(i: int, obj: dict, max_force: float = HUMAN_MAX_FORCE) -> Step:
     where = f"plan[{i}]"
     if not isinstance(obj, dict):
         raise ValueError(f"{where}: a step must be an object, got {obj!r}")
-    known = {"action", "to", "speed", "speed_profile", "correct", "duration", "timeout", "push"}
+    known = {"action", "to", "speed", "speed_profile", "correct", "duration", "timeout", "push", "stall_end"}
     extra = sorted(set(obj) - known)
     if extra:
         raise ValueError(f"{where}: unknown field(s) {extra}")
@@ -327,7 +331,7 @@ def parse_step(i: int, obj: dict, max_force: float = HUMAN_MAX_FORCE) -> Step:
     if action == "pause":
         if "duration" not in obj:
             raise ValueError(f"{where}: pause needs a duration")
-        bad = sorted({"to", "speed", "speed_profile", "correct", "push"} & set(obj))
+        bad = sorted({"to", "speed", "speed_profile", "correct", "push", "stall_end"} & set(obj))
         if bad:
             raise ValueError(f"{where}: pause takes no {bad}")
         return Step("pause", duration=_finite(where, "duration", obj["duration"], 0.0), timeout=timeout)
@@ -359,7 +363,13 @@ def parse_step(i: int, obj: dict, max_force: float = HUMAN_MAX_FORCE) -> Step:
     else:
         speed = _finite(where, "speed", obj.get("speed", 1.0), 0.0, MAX_SPEED, lo_open=True)
     push = None if obj.get("push") is None else _finite(where, "push", obj["push"], 0.0, max_force)
-    return Step(action, to=to, speed=speed, speed_profile=profile, correct=correct, timeout=timeout, push=push)
+    stall_end = None
+    if obj.get("stall_end") is not None:
+        if action != "advance":
+            raise ValueError(f"{where}: stall_end is for an advance, not a {action}")
+        stall_end = _finite(where, "stall_end", obj["stall_end"])
+    return Step(action, to=to, speed=speed, speed_profile=profile, correct=correct, timeout=timeout, push=push,
+                stall_end=stall_end)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -462,6 +472,7 @@ class StepRecord:
     jams: int = 0
     retries: int = 0
     gave_up: bool = False  #: jammed after the last retry
+    stalled: bool = False  #: ended by a stall past the step's ``stall_end``
 
     @property
     def duration(self) -> float | None:
@@ -706,7 +717,18 @@ class TeachingOperator:
                 self.timeouts += 1
                 self._end_step(t)
                 continue
-            if st.action == "advance" and st.correct:
+            if st.action == "advance" and st.stall_end is not None and s >= st.stall_end:
+                # past stall_end a stall ends the step, in the truth path's pauses too (nothing
+                # ahead to wait for: the part is where it goes)
+                L = self.truth.length_at(s)
+                t_ref, l_ref = self._jam_ref
+                if L - l_ref >= cfg.jam_progress:
+                    self._jam_ref = (t, max(L, l_ref))
+                elif t - t_ref >= cfg.jam_window:
+                    rec.stalled = True
+                    self._end_step(t)
+                    continue
+            elif st.action == "advance" and st.correct:
                 L = self.truth.length_at(s)
                 t_ref, l_ref = self._jam_ref
                 k = self.truth.index(s)

@@ -133,6 +133,9 @@ def test_output_stays_within_human_force_moment_and_slew_limits_when_saturated(t
     ({"action": "advance", "to": 3.0, "speed_profile": [[0.0, 1.0], [2.0, float("nan")]]}, "speed_profile[1][1]"),
     ({"action": "pause", "duration": -1.0}, "duration"),
     ({"action": "jump", "to": 3.0}, "action"),
+    ({"action": "advance", "to": 3.0, "stall_end": float("nan")}, "stall_end"),
+    ({"action": "retreat", "to": 0.5, "stall_end": 0.6}, "stall_end"),
+    ({"action": "pause", "duration": 0.5, "stall_end": 0.6}, "stall_end"),
 ])
 def test_bad_plan_entries_raise_naming_entry_and_field(truth, step, field):
     plan = [{"action": "advance", "to": 1.0}, step]
@@ -234,6 +237,20 @@ def test_lateral_push_moves_the_hands_toward_the_truth_pose(truth):
     assert op.summary()["peak_force"][0] <= HUMAN_MAX_FORCE + 1e-9
 
 
+def _run_against_hold(truth, plan, cfg, targets, ticks):
+    """The operator's plan against a robot placed at and held to ``targets`` (CartesianHold),
+    for at most ``ticks`` plant ticks or until the plan is done."""
+    op = TeachingOperator(truth, plan, config=cfg)
+    plant = Plant(PlantConfig(fixture_stiffness=None), operator=op)
+    _place(plant, targets)
+    ctrl = CartesianHold(plant, targets)
+    for _ in range(ticks):
+        plant.step(ctrl())
+        if op.done:
+            break
+    return op
+
+
 def test_a_jam_backs_off_and_retries_then_moves_on(truth):
     """Against a robot that holds a fixed pose the operator cannot make progress: it backs off
     and retries max_retries times, then gives the step up and finishes the plan."""
@@ -243,14 +260,7 @@ def test_a_jam_backs_off_and_retries_then_moves_on(truth):
     cfg = OperatorConfig(jam_window=0.3, jam_progress=0.005, backoff_timeout=0.3, max_retries=2)
     plan = [{"action": "advance", "to": 1.9, "speed": 0.5, "correct": True, "timeout": 10.0},
             {"action": "pause", "duration": 0.2}]
-    op = TeachingOperator(truth, plan, config=cfg)
-    plant = Plant(PlantConfig(fixture_stiffness=None), operator=op)
-    _place(plant, targets)
-    ctrl = CartesianHold(plant, targets)
-    for _ in range(14000):
-        plant.step(ctrl())
-        if op.done:
-            break
+    op = _run_against_hold(truth, plan, cfg, targets, 14000)
     s = op.summary()
     assert op.done, s
     assert s["retries"] == 2 and s["jams"] == 3 and s["log"][0]["gave_up"], s
@@ -272,6 +282,28 @@ def test_a_step_that_cannot_finish_times_out_and_the_plan_goes_on(truth):
     assert op.done and s["timeouts"] == 1 and s["log"][0]["timed_out"] and not s["log"][1]["timed_out"]
     assert s["passes"] == 2 and s["direction_changes"] == 1
     assert s["log"][0]["duration"] == pytest.approx(0.3, abs=0.01)
+
+
+@pytest.mark.parametrize("stall_end, stalled", [(1.0, True), (1.5, False)])
+def test_a_stall_past_stall_end_ends_the_step_before_it_is_a_timeout(truth, stall_end, stalled):
+    """Against a robot held at progress 1.2 (a spring: the push deflects it to about 1.42) an
+    advance whose ``stall_end`` the hands pass ends after ``jam_window`` of no progress
+    (stalled, not timed out); one whose ``stall_end`` lies ahead of the stall runs to its
+    timeout."""
+    p1, q1, p2, q2 = truth.pose(1.2)
+    targets = [(p1, q1), (p2, q2)]
+    cfg = OperatorConfig(jam_window=0.3)
+    plan = [{"action": "advance", "to": 1.9, "speed": 0.5, "timeout": 3.0, "stall_end": stall_end}]
+    op = _run_against_hold(truth, plan, cfg, targets, 8000)
+    s = op.summary()
+    rec = s["log"][0]
+    assert op.done and rec["stalled"] == stalled and rec["timed_out"] != stalled, s
+    assert s["timeouts"] == (0 if stalled else 1) and s["direction_changes"] == 0
+    assert 1.3 < rec["s_end"] < 1.5, rec
+    if stalled:  # the push builds up and deflects the spring, then jam_window of no progress
+        assert 0.3 <= rec["duration"] < 2.5, rec
+    else:
+        assert rec["duration"] == pytest.approx(3.0, abs=0.01)
 
 
 # ----------------------------------------------------------------------------- plant hook
