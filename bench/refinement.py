@@ -25,7 +25,9 @@ checked against the calibration fixture's known springs.
    reports passes, cycles, teaching time (simulated), success, path error at both insertion
    points and the re-encode time, then a table of each seed's path error at the relative and
    the absolute insertion point, LfO and refined (`insertion_path_error_mm` is the mean of the
-   refined pair over the seeds that assemble).
+   refined pair over the seeds that assemble), with how far each seed's speed pass got (the
+   sweep that teaches `nu(x)`; short of the absolute insertion's end the rest of `nu(x)` is
+   the refinement's, docs/teaching.md).
 
 3. **Overruns** (`--paced-runs`, 5 by default): the fixture's press at 2 kHz wall clock
    (`--paced`) with four turns on the way, each blended and re-encoded by the teaching worker
@@ -292,8 +294,15 @@ def main(argv=None) -> int:
         print("path error at the insertion points, LfO -> refined [mm] (docs/teaching.md):")
         for r in table:
             pe = r["path_error_mm"]
+            sp = r.get("speed_pass")
+            sweep = f"  speed pass to {sp['progress']:.2f} of {sp['insertion_end']:.2f}" if sp else ""
             print(f"  seed {r['seed']:>4}: relative {pe['relative'][0]:5.2f} -> {pe['relative'][1]:5.2f}  absolute "
-                  f"{pe['absolute'][0]:5.2f} -> {pe['absolute'][1]:5.2f}  {'assembles' if r['success'] else 'fails'}")
+                  f"{pe['absolute'][0]:5.2f} -> {pe['absolute'][1]:5.2f}  {'assembles' if r['success'] else 'fails'}"
+                  f"{sweep}")
+        swept = [r for r in table if r.get("speed_pass")]
+        if swept:  # the sweep that teaches nu(x) (docs/teaching.md): how many went through
+            print(f"  speed pass through the absolute insertion: {sum(r['speed_pass']['reached'] for r in swept)}"
+                  f"/{len(swept)}")
         for name in ("relative", "absolute"):
             print(f"  mean {name}: {np.mean([r['path_error_mm'][name][0] for r in table]):.2f} -> "
                   f"{np.mean([r['path_error_mm'][name][1] for r in table]):.2f}")

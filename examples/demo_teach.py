@@ -347,6 +347,9 @@ def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: st
              "stalled": any(x.get("stalled", False) for x in sweep)}
         res["teach_time_s"] += p2["sim_time"]
         res["reencode_ms"] += reencode_ms(speed_mcap)
+        # through the absolute insertion, or short of it (where the rest keeps the refinement's nu)
+        res["speed_pass"] = {"progress": round(r["s_end"], 2), "insertion_end": round(taught["boundaries"][3], 2),
+                             "reached": r["s_end"] >= taught["boundaries"][3], "timed_out": r["timed_out"]}
         report(f"teach: speed pass on the refined skill: {p2['sim_time']:.1f} s simulated, progress "
                f"{r['s_start']:.2f} -> {r['s_end']:.2f} (target {taught['boundaries'][3] + SPEED_PAST_END:.1f}), timed out "
                f"{r['timed_out']}, ended on the seat's stall {r['stalled']}, direction changes {s2['teach']['cycles']} (zeta = 0: the path stays), latched "
