@@ -344,7 +344,7 @@ def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: st
         o2 = p2["operator"]
         sweep = [r for r in o2["log"] if r["action"] == "advance"] or o2["log"][-1:]
         r = {**sweep[-1], "s_start": sweep[0]["s_start"], "timed_out": any(x["timed_out"] for x in sweep),
-             "stalled": any(x.get("stalled", False) for x in sweep)}
+             "stalled": any(x["stalled"] for x in sweep)}
         res["teach_time_s"] += p2["sim_time"]
         res["reencode_ms"] += reencode_ms(speed_mcap)
         # through the absolute insertion, or short of it (where the rest keeps the refinement's nu)

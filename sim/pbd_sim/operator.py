@@ -720,22 +720,12 @@ class TeachingOperator:
             if st.action == "advance" and st.stall_end is not None and s >= st.stall_end:
                 # past stall_end a stall ends the step, in the truth path's pauses too (nothing
                 # ahead to wait for: the part is where it goes)
-                L = self.truth.length_at(s)
-                t_ref, l_ref = self._jam_ref
-                if L - l_ref >= cfg.jam_progress:
-                    self._jam_ref = (t, max(L, l_ref))
-                elif t - t_ref >= cfg.jam_window:
+                if self._time_without_progress(t, s, pauses_count=False) >= cfg.jam_window:
                     rec.stalled = True
                     self._end_step(t)
                     continue
             elif st.action == "advance" and st.correct:
-                L = self.truth.length_at(s)
-                t_ref, l_ref = self._jam_ref
-                k = self.truth.index(s)
-                if L - l_ref >= cfg.jam_progress or not self.truth.moving[k]:
-                    # progress beyond the best so far, or the truth path itself pauses here
-                    self._jam_ref = (t, max(L, l_ref))
-                elif t - t_ref >= cfg.jam_window:
+                if self._time_without_progress(t, s, pauses_count=True) >= cfg.jam_window:
                     self.jams += 1
                     rec.jams += 1
                     if rec.retries >= cfg.max_retries:
@@ -751,6 +741,17 @@ class TeachingOperator:
                     return (-1, st.wanted_speed(s), st.correct, st.push)
             return (1 if st.action == "advance" else -1, st.wanted_speed(s), st.correct, st.push)
         return None
+
+    def _time_without_progress(self, t: float, s: float, pauses_count: bool) -> float:
+        """Seconds since progress last went ``jam_progress`` of truth-path length beyond its best
+        so far (``_jam_ref``, updated here); with ``pauses_count`` standing in one of the truth
+        path's own pauses counts as progress."""
+        L = self.truth.length_at(s)
+        t_ref, l_ref = self._jam_ref
+        if L - l_ref >= self.cfg.jam_progress or (pauses_count and not self.truth.moving[self.truth.index(s)]):
+            self._jam_ref = (t, max(L, l_ref))
+            return 0.0
+        return t - t_ref
 
     def _push(self, obs, direction: int, speed: float, correct: bool, push: float | None) -> np.ndarray:
         """Wanted wrench (2, 6) at the wrist links' COMs, world frame."""
