@@ -528,6 +528,19 @@ pub struct TeachConfig {
     pub decimation: u64,
     /// Contact starts above this force [N].
     pub contact_force: f64,
+    /// Time constant [s] in which the phase catches up with a robot the operator has moved
+    /// along the path ahead of (or behind) its reference, 0..=10 (0: off, eq. 18 alone;
+    /// docs/teaching.md, "Catch-up").
+    pub catch_up_s: f64,
+    /// How far along the nominal path from the phase the catch-up looks for the sample
+    /// nearest the robot [s of nominal time], 0..=5.
+    pub catch_up_window_s: f64,
+    /// Record the measured wrenches and the environment stiffness along the phase (eq. 21-25);
+    /// `false` records `nu` alone and the saved skill keeps the force and stiffness profiles it
+    /// came with (a speed pass that teaches `nu(x)` only, docs/teaching.md).
+    pub record_contact: bool,
+    /// Record `nu` along the phase (eq. 16); `false` keeps the skill's own `nu(x)`.
+    pub record_nu: bool,
 }
 
 impl Default for TeachConfig {
@@ -554,6 +567,10 @@ impl Default for TeachConfig {
             window: 40,
             decimation: 10,
             contact_force: 2.0,
+            catch_up_s: 0.0,
+            catch_up_window_s: 1.0,
+            record_contact: true,
+            record_nu: true,
         }
     }
 }
@@ -637,6 +654,8 @@ impl TeachConfig {
                 ("tangent_min_step", self.tangent_min_step, 1e-6, 0.1),
                 ("alpha_s", self.alpha_s, 1e-6, 1.0),
                 ("contact_force", self.contact_force, 1e-3, 1e3),
+                ("catch_up_s", self.catch_up_s, 0.0, 10.0),
+                ("catch_up_window_s", self.catch_up_window_s, 0.0, 5.0),
             ],
         )?;
         if !(1..=4096).contains(&self.window) {

@@ -9,7 +9,10 @@
 //! (eq. 18) `nu = k1 F . t + k2 M . s` (6-D over the absolute and relative task, with a
 //! continuous dead band, a bound and a first-order filter); `nu < 0` runs the reversed DMP
 //! (footnote 2). Where the nominal pauses the tangent is the chord to the nearest sample that
-//! moves ([`pbd_learn::refine::tangents`]).
+//! moves ([`pbd_learn::refine::tangents`]). With `catch_up_s` set, `nu` also carries the phase
+//! towards the nominal sample nearest the robot (beyond the paper: a robot pushed ahead of its
+//! reference past a corner of the path, where eq. 18's chord has no component along the
+//! motion; docs/teaching.md).
 //!
 //! Each time the phase crosses a nominal sample the actual absolute/relative pose is recorded
 //! for it, with the positional deflection along each task's part of `t` removed (a push along
@@ -17,9 +20,9 @@
 //! kept whole, a learned rotation may be the error being corrected), together with `nu`, the measured
 //! absolute/relative wrench (eq. 21-24 from both wrist F/T readings, payload weight removed)
 //! and the environment stiffness estimate (eq. 25, [`pbd_learn::refine::StiffnessEstimator`]
-//! on the absolute and relative positions). At every change of direction the stretch recorded
-//! since the previous change (at least `min_turn_samples` of them: a shorter flicker of the
-//! push is no pass) is blended into the nominal (eq. 19-20, per arm, `zeta`; where the stretch
+//! on the absolute and relative positions; `record_contact = false` keeps `nu` alone). At
+//! every change of direction the stretch recorded since the previous change (at least
+//! `min_turn_samples` of them: a shorter flicker of the push is no pass) is blended into the nominal (eq. 19-20, per arm, `zeta`; where the stretch
 //! ends inside the path its end correction carries on for `blend_extend` samples and fades
 //! over as many, so the path has no kink and the unreached rest of an insertion follows the
 //! corrected mouth) and
@@ -52,6 +55,9 @@ use crate::config::TeachConfig;
 pub struct TeachDmp {
     pub dmp: BimanualDmp,
     pub tangents: Vec<[f64; 12]>,
+    /// Positions `[p_a; p_r]` of the nominal samples it was fit to (the catch-up's measure of
+    /// where along the path the robot is).
+    pub positions: Vec<[f64; 6]>,
     /// Refinement cycles blended into it.
     pub cycle: u32,
     /// Wall time of the blend and re-encoding (ms).
@@ -165,6 +171,10 @@ pub enum TeachError {
     Setup(String),
 }
 
+/// How much nearer [m, over `|p_a| + |p_r|`] another sample must be to the robot than the
+/// phase's own before the phase catches up with it.
+pub const CATCH_UP_MIN_GAIN: f64 = 1e-3;
+
 /// Capacity of the loop -> worker ring (samples between two turns at most; 60 s at 100 Hz).
 pub const WORKER_RING: usize = 8192;
 
@@ -198,6 +208,7 @@ impl Teach {
         let current = Box::new(TeachDmp {
             dmp: skill.dmp.clone(),
             tangents: path_tangents.dirs.clone(),
+            positions: sample_positions(&path.poses),
             cycle: 0,
             reencode_ms: 0.0,
         });
@@ -212,6 +223,8 @@ impl Teach {
             path,
             zeta: cfg.zeta,
             extend: cfg.blend_extend,
+            record_contact: cfg.record_contact,
+            record_nu: cfg.record_nu,
             tangents: path_tangents,
             fitter,
             profiles: Profiles {
@@ -396,8 +409,10 @@ impl Teach {
             along -= w[i] * dir[i] + w[6 + i] * dir[3 + i];
             turn -= w[3 + i] * dir[6 + i] + w[9 + i] * dir[9 + i];
         }
-        // eq. 18 with a continuous dead band, a bound and a first-order filter
-        let raw = self.cfg.k1 * along + self.cfg.k2 * turn;
+        let actual = data.coop.geometry.pose;
+        // eq. 18 with a continuous dead band, a bound and a first-order filter, plus the
+        // catch-up with a robot moved along the path ahead of its reference
+        let raw = self.cfg.k1 * along + self.cfg.k2 * turn + self.catch_up(&actual, k);
         let db = self.cfg.dead_band;
         let shaped = (raw.abs() - db)
             .max(0.0)
@@ -439,7 +454,6 @@ impl Teach {
             self.direction = d;
         }
         self.force.copy_from_slice(f_e.as_slice());
-        let actual = data.coop.geometry.pose;
         if self.ticks.is_multiple_of(self.cfg.decimation.max(1)) {
             let sa = self.estimators[0].update(&actual.p_a, &Vector3::new(f_e[0], f_e[1], f_e[2]));
             let sr = self.estimators[1].update(&actual.p_r, &Vector3::new(f_e[6], f_e[7], f_e[8]));
@@ -469,6 +483,37 @@ impl Teach {
             self.last_index = Some(k);
         }
         turned
+    }
+
+    /// The speed that brings the phase to where along the path the robot is within
+    /// `catch_up_s`: the nominal sample nearest the robot's positions within
+    /// `catch_up_window_s` of the phase's sample `k`, when it is nearer by more than
+    /// [`CATCH_UP_MIN_GAIN`] (a pause's equal samples, or a robot beside the path, do not
+    /// move the phase). 0 when off.
+    fn catch_up(&self, actual: &CoopPose, k: usize) -> f64 {
+        if self.cfg.catch_up_s <= 0.0 {
+            return 0.0;
+        }
+        let positions = &self.current.positions;
+        let w = (self.cfg.catch_up_window_s * self.cfg.sample_rate).round() as usize;
+        let (lo, hi) = (k.saturating_sub(w), (k + w).min(positions.len() - 1));
+        let distance = |j: usize| {
+            let s = &positions[j];
+            (actual.p_a - Vector3::new(s[0], s[1], s[2])).norm()
+                + (actual.p_r - Vector3::new(s[3], s[4], s[5])).norm()
+        };
+        let (mut best, mut d_best) = (k, distance(k));
+        let d_k = d_best;
+        for j in lo..=hi {
+            let d = distance(j);
+            if d < d_best {
+                (best, d_best) = (j, d);
+            }
+        }
+        if d_k - d_best < CATCH_UP_MIN_GAIN {
+            return 0.0;
+        }
+        (best as f64 - k as f64) / (self.cfg.sample_rate * self.cfg.catch_up_s)
     }
 
     /// Asks the worker to write the refined skill to `path` (off the loop). `false` when the
@@ -532,6 +577,14 @@ impl Drop for Teach {
     }
 }
 
+/// The positions `[p_a; p_r]` of nominal samples.
+fn sample_positions(poses: &[CoopPose]) -> Vec<[f64; 6]> {
+    poses
+        .iter()
+        .map(|c| [c.p_a.x, c.p_a.y, c.p_a.z, c.p_r.x, c.p_r.y, c.p_r.z])
+        .collect()
+}
+
 /// `actual` with its positional deviation from `reference` along the path removed, per task:
 /// the absolute deviation loses its component along the absolute part of the tangent, the
 /// relative one along the relative part (a push along the path moves the phase, eq. 18; it
@@ -574,6 +627,10 @@ struct Worker {
     path: NominalPath,
     zeta: f64,
     extend: usize,
+    /// Keep the samples' forces and stiffness (`[teach] record_contact`).
+    record_contact: bool,
+    /// Keep the samples' `nu` (`[teach] record_nu`).
+    record_nu: bool,
     /// The path's directions (eq. 18), updated where a blend changed the path.
     tangents: PathTangents,
     /// The DMP fit's basis and regressions on the path's time grid (built once).
@@ -605,9 +662,13 @@ impl Worker {
                     let k = s.index as usize;
                     if k < self.path.poses.len() {
                         self.pending.push((k, s.pose));
-                        self.profiles.nu[k] = Some(s.nu);
-                        self.profiles.force[k] = Some(s.force);
-                        self.profiles.stiffness[k] = Some(s.stiffness);
+                        if self.record_nu {
+                            self.profiles.nu[k] = Some(s.nu);
+                        }
+                        if self.record_contact {
+                            self.profiles.force[k] = Some(s.force);
+                            self.profiles.stiffness[k] = Some(s.stiffness);
+                        }
                     }
                 }
                 Ok(ToWorker::Turn { cycle }) => {
@@ -619,6 +680,7 @@ impl Worker {
                             let next = Box::new(TeachDmp {
                                 dmp,
                                 tangents: self.tangents.dirs.clone(),
+                                positions: sample_positions(&self.path.poses),
                                 cycle,
                                 reencode_ms: t0.elapsed().as_secs_f64() * 1e3,
                             });
