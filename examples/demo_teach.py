@@ -66,14 +66,21 @@ def refinement_plan(b) -> dict:
     ], "config": OPERATOR}
 
 
-# the speed pass: the refined path stays as it is (zeta = 0), the robot holds it stiffer than
-# while correcting (per hand 2000 N/m, i.e. K_a = 4000 and K_r = 1000 N/m, and 60 N m/rad, the
-# playback's rotational stiffness: at the teaching stiffness the pushes along the path twisted
-# the hands 16 deg off at A's mouth and the insertion jammed; at 1000 N/m per hand the push of
-# up to 30 N that nu = 3 takes (eq. 18) held the hands 35-47 mm ahead of the path, B met A's rim
-# early and the teacher went back and forth at the mouth for 20 s, docs/teaching.md), and the
-# teacher may ask for up to 3 times the demonstration's speed
-SPEED_TEACH = {"zeta": 0.0, "nu_max": 3.0, "k_pos": 2000.0, "k_rot": 60.0}
+# the speed pass and the contact pass after it, two sweeps alike: the refined path stays as it
+# is (zeta = 0), the robot holds it stiffer than while correcting (per hand 2000 N/m, i.e.
+# K_a = 4000 and K_r = 1000 N/m, and 60 N m/rad, the playback's rotational stiffness: at the
+# teaching stiffness the pushes along the path twisted the hands 16 deg off at A's mouth and
+# the insertion jammed; at 1000 N/m per hand the push of up to 30 N that nu = 3 takes (eq. 18)
+# held the hands 35-47 mm ahead of the path, B met A's rim early and the teacher went back and
+# forth at the mouth for 20 s, docs/teaching.md), and the teacher may ask for up to 3 times the
+# demonstration's speed
+SWEEP_TEACH = {"zeta": 0.0, "nu_max": 3.0, "k_pos": 2000.0, "k_rot": 60.0}
+#: the speed pass records nu(x) alone; its phase catches up with hands pushed ahead of it (past
+#: a corner of the path, or a latch made ahead of the phase)
+SPEED_TEACH = {**SWEEP_TEACH, "catch_up_s": 0.3, "record_contact": False}
+#: the contact pass records the forces and the stiffness alone, without the catch-up (the
+#: stiffness recorded with it played 0.96 of 100 trials, docs/teaching.md)
+CONTACT_TEACH = {**SWEEP_TEACH, "record_nu": False}
 #: how far past the end of the absolute insertion the speed pass goes [s of the path]
 SPEED_PAST_END = 0.3
 #: the pace the teacher asks for in the speed pass, in free space and at both insertions
@@ -338,22 +345,28 @@ def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: st
     speed_mcap = None
     if speed_pass:
         taught = skill_path(refined, out, "taught_path.json")
-        s2, p2, final = teach_session(a, out, "speed", refined, speed_plan(taught["boundaries"]), 60.0,
-                                      truth="taught_path.json", teach=SPEED_TEACH)
+        plan = speed_plan(taught["boundaries"])
+        # the speed pass records nu(x), then the contact pass the forces and the stiffness
+        # (docs/teaching.md, "Choices and why")
+        swept = {}
+        for tag, teach in (("speed", SPEED_TEACH), ("contact", CONTACT_TEACH)):
+            s2, p2, final = teach_session(a, out, tag, final, plan, 60.0, truth="taught_path.json", teach=teach)
+            o2 = p2["operator"]
+            sweep = [r for r in o2["log"] if r["action"] == "advance"] or o2["log"][-1:]
+            r = {**sweep[-1], "s_start": sweep[0]["s_start"], "timed_out": any(x["timed_out"] for x in sweep),
+                 "stalled": any(x["stalled"] for x in sweep)}
+            swept[tag] = r
+            res["teach_time_s"] += p2["sim_time"]
+            res["reencode_ms"] += reencode_ms(out / f"{tag}.mcap")
+            report(f"teach: {tag} pass on the refined skill: {p2['sim_time']:.1f} s simulated, progress "
+                   f"{r['s_start']:.2f} -> {r['s_end']:.2f} (target {taught['boundaries'][3] + SPEED_PAST_END:.1f}), "
+                   f"timed out {r['timed_out']}, ended on the seat's stall {r['stalled']}, direction changes "
+                   f"{s2['teach']['cycles']} (zeta = 0: the path stays), latched {p2['latched']}, seat {p2['seat']['success']}")
         speed_mcap = out / "speed.mcap"
-        o2 = p2["operator"]
-        sweep = [r for r in o2["log"] if r["action"] == "advance"] or o2["log"][-1:]
-        r = {**sweep[-1], "s_start": sweep[0]["s_start"], "timed_out": any(x["timed_out"] for x in sweep),
-             "stalled": any(x["stalled"] for x in sweep)}
-        res["teach_time_s"] += p2["sim_time"]
-        res["reencode_ms"] += reencode_ms(speed_mcap)
+        r = swept["speed"]
         # through the absolute insertion, or short of it (where the rest keeps the refinement's nu)
         res["speed_pass"] = {"progress": round(r["s_end"], 2), "insertion_end": round(taught["boundaries"][3], 2),
                              "reached": r["s_end"] >= taught["boundaries"][3], "timed_out": r["timed_out"]}
-        report(f"teach: speed pass on the refined skill: {p2['sim_time']:.1f} s simulated, progress "
-               f"{r['s_start']:.2f} -> {r['s_end']:.2f} (target {taught['boundaries'][3] + SPEED_PAST_END:.1f}), timed out "
-               f"{r['timed_out']}, ended on the seat's stall {r['stalled']}, direction changes {s2['teach']['cycles']} (zeta = 0: the path stays), latched "
-               f"{p2['latched']}, seat {p2['seat']['success']}")
     sk_final = json.loads(final.read_text())
     target = out / "refined_skill.json"
     if final != target:
