@@ -530,7 +530,7 @@ pub struct TeachConfig {
     pub contact_force: f64,
     /// Time constant [s] in which the phase catches up with a robot the operator has moved
     /// along the path ahead of (or behind) its reference, 0..=10 (0: off, eq. 18 alone;
-    /// docs/teaching.md, "Catch-up").
+    /// docs/teaching.md, the loop's row "catch-up").
     pub catch_up_s: f64,
     /// How far along the nominal path from the phase the catch-up looks for the sample
     /// nearest the robot [s of nominal time], 0..=5.
