@@ -20,10 +20,10 @@
 //! kept whole, a learned rotation may be the error being corrected), together with `nu`, the measured
 //! absolute/relative wrench (eq. 21-24 from both wrist F/T readings, payload weight removed)
 //! and the environment stiffness estimate (eq. 25, [`pbd_learn::refine::StiffnessEstimator`]
-//! on the absolute and relative positions; `record_contact = false` keeps `nu` alone). At
+//! on the absolute and relative positions; `record_nu` / `record_contact` = false drop one). At
 //! every change of direction the stretch recorded since the previous change (at least
-//! `min_turn_samples` of them: a shorter flicker of the push is no pass) is blended into the nominal (eq. 19-20, per arm, `zeta`; where the stretch
-//! ends inside the path its end correction carries on for `blend_extend` samples and fades
+//! `min_turn_samples` of them: a shorter flicker of the push is no pass) is blended into the
+//! nominal (eq. 19-20, per arm, `zeta`; where the stretch ends inside the path its end correction carries on for `blend_extend` samples and fades
 //! over as many, so the path has no kink and the unreached rest of an insertion follows the
 //! corrected mouth) and
 //! re-encoded into forward and reverse DMPs by a worker thread; the new DMP replaces the old

@@ -277,3 +277,23 @@ fn the_phase_catches_up_with_a_robot_pushed_ahead() {
     assert!(refined.refinement.nu.is_some());
     assert!(refined.refinement.force.is_none() && refined.refinement.stiffness.is_none());
 }
+
+/// `record_nu = false`: a pass that moves the phase (the catch-up, eq. 18 off) saves the forces
+/// and the stiffness it met and no `nu(x)` (the skill learned from observation has none).
+#[test]
+fn a_pass_without_nu_saves_only_the_contact_profiles() {
+    let mut session = Session::new(
+        "no-nu",
+        "k1 = 0.0\nk2 = 0.0\ncatch_up_s = 0.3\nrecord_nu = false",
+    );
+    session.drive(&[(0.8, 0.0), (1.5, 12.0)]);
+    let saved = session.dir.join("contact.json");
+    session
+        .ctrl
+        .finish_teach(Some(saved.clone()))
+        .unwrap()
+        .unwrap();
+    let refined = pbd_learn::Skill::load(&saved).unwrap();
+    assert!(refined.refinement.nu.is_none());
+    assert!(refined.refinement.force.is_some() && refined.refinement.stiffness.is_some());
+}
