@@ -67,14 +67,15 @@ def refinement_plan(b) -> dict:
 
 
 # the speed pass and the contact pass after it, two sweeps alike: the refined path stays as it
-# is (zeta = 0), the robot holds it stiffer than while correcting (per hand 2000 N/m, i.e.
+# is (zeta = 0 and zeta_joined = 0: a sweep may not latch the parts where the plan says they are
+# joined), the robot holds it stiffer than while correcting (per hand 2000 N/m, i.e.
 # K_a = 4000 and K_r = 1000 N/m, and 60 N m/rad, the playback's rotational stiffness: at the
 # teaching stiffness the pushes along the path twisted the hands 16 deg off at A's mouth and
 # the insertion jammed; at 1000 N/m per hand the push of up to 30 N that nu = 3 takes (eq. 18)
 # held the hands 35-47 mm ahead of the path, B met A's rim early and the teacher went back and
 # forth at the mouth for 20 s, docs/teaching.md), and the teacher may ask for up to 3 times the
 # demonstration's speed
-SWEEP_TEACH = {"zeta": 0.0, "nu_max": 3.0, "k_pos": 2000.0, "k_rot": 60.0}
+SWEEP_TEACH = {"zeta": 0.0, "zeta_joined": 0.0, "nu_max": 3.0, "k_pos": 2000.0, "k_rot": 60.0}
 #: the speed pass records nu(x) alone; its phase catches up with hands pushed ahead of it (past
 #: a corner of the path, or a latch made ahead of the phase)
 SPEED_TEACH = {**SWEEP_TEACH, "catch_up_s": 0.3, "record_contact": False}

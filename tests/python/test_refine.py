@@ -31,6 +31,20 @@ def test_blend_is_eq_19_20():
         learn.blend(nominal, tuple(measured), 1.5)
 
 
+def test_blend_with_its_own_relative_weight_moves_arm_2_only():
+    nominal = path()
+    measured = list(path())
+    measured[2] = measured[2] + np.array([0.0, 0.02, 0.0])  # the hands 2 cm further apart
+    arms = learn.blend(nominal, tuple(measured), 0.5)
+    b = learn.blend(nominal, tuple(measured), 0.5, zeta_relative=1.0)
+    # the relative task as measured, arm 1 where the arms' blend put it
+    assert np.allclose(b["p_r"], measured[2], atol=1e-12)
+    assert np.allclose(b["p1"], arms["p1"], atol=1e-12)
+    assert not np.allclose(b["p2"], arms["p2"], atol=1e-3)
+    with pytest.raises(ValueError, match="zeta_relative"):
+        learn.blend(nominal, tuple(measured), 0.5, zeta_relative=-0.1)
+
+
 def test_tangents_follow_the_path_and_bridge_a_pause():
     p_a, q_a, p_r, q_r = path()
     p_a[20:30] = p_a[20]  # a pause of both coordinates

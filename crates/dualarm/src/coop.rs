@@ -90,6 +90,18 @@ pub fn absolute_relative_branch(arm1: &Pose, arm2: &Pose, q_a_hint: Option<&Quat
     }
 }
 
+/// Eq. 1-5 from arm 1's pose and the relative pose (`p_r`, `q_r` as signed): arm 2 is
+/// `q2 = q1 q_r`, `p2 = p1 + R_a p_r` with `q_a = q1 q_r^(1/2)`.
+pub fn with_relative(arm1: &Pose, p_r: &Vector3<f64>, q_r: &Quat) -> CoopPose {
+    let q_a = arm1.q * half_relative(q_r);
+    CoopPose {
+        p_a: arm1.p + 0.5 * q_a.rotate(p_r),
+        q_a,
+        p_r: *p_r,
+        q_r: *q_r,
+    }
+}
+
 /// The exact inverse of [`absolute_relative`] and [`absolute_relative_near`]:
 /// `q1 = q_a * conj(q_r^(1/2))`, `q2 = q1 * q_r`, `p1,2 = p_a -/+ R_a p_r / 2`.
 pub fn arms_from_absolute_relative(c: &CoopPose) -> (Pose, Pose) {

@@ -96,7 +96,8 @@ pub use control::{
 pub use coop::{
     absolute_relative, absolute_relative_branch, absolute_relative_near,
     arms_from_absolute_relative, cooperative_jacobians, cooperative_state, cooperative_state_near,
-    force_map, force_map_inverse, task_velocity, CoopGeometry, CoopPose, Matrix12, Vector12,
+    force_map, force_map_inverse, task_velocity, with_relative, CoopGeometry, CoopPose, Matrix12,
+    Vector12,
 };
 pub use error::DualArmError;
 pub use model::{

@@ -235,6 +235,11 @@ fn pose_maps_have_an_exact_inverse() {
         assert!((a2.p - a.p).norm() < 1e-12 && (b2.p - b.p).norm() < 1e-12);
         assert!(rotation_error(&a2.q, &a.q).norm() < 1e-12);
         assert!(rotation_error(&b2.q, &b.q).norm() < 1e-12);
+        // arm 1 and the relative pose give the same pose back
+        let w = with_relative(&a, &c.p_r, &c.q_r);
+        assert!((w.p_a - c.p_a).norm() < 1e-12, "{k}");
+        assert!(rotation_error(&w.q_a, &c.q_a).norm() < 1e-12);
+        assert!(w.q_r == c.q_r && w.p_r == c.p_r);
     }
 }
 

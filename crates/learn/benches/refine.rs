@@ -54,7 +54,7 @@ fn benches(c: &mut Criterion) {
     c.bench_function("reencode_turn", |b| {
         b.iter(|| {
             let (mut p, mut t) = (path.clone(), path_tangents.clone());
-            let changed = p.blend_in(black_box(&stretch), 0.8, 20);
+            let changed = p.blend_in(black_box(&stretch), 0.8, 20, None);
             t.update(&p.poses, changed);
             (p.encode_with(&fitter).unwrap(), t.dirs.clone())
         })

@@ -11,7 +11,9 @@ use crate::skill::Skill;
 use crate::LearnError;
 use nalgebra::Vector3;
 use pbd_dmp::{BimanualDmp, DmpFitter, DmpSettings, PhaseSignal};
-use pbd_dualarm::{absolute_relative_near, arms_from_absolute_relative, CoopPose, Pose};
+use pbd_dualarm::{
+    absolute_relative_near, arms_from_absolute_relative, with_relative, CoopPose, Pose,
+};
 use pbd_quat::{rotation_error, Quat};
 use std::ops::Range;
 
@@ -50,6 +52,49 @@ pub fn blend(nominal: &CoopPose, measured: &CoopPose, zeta: f64) -> CoopPose {
     let b2 = blend_arm(&n2, &m2, zeta);
     // q_r keeps the sign of its branch, which the inverse of eq. 1-5 needs
     absolute_relative_near(&b1, &b2, &nominal.q_a)
+}
+
+/// Eq. 19-20 (corrected) for the relative task alone: `pose` with its relative position and
+/// orientation moved from the nominal's towards the measured ones by `zeta`,
+/// `p_r' = p_r,n + zeta (p_r - p_r,n)`, `q_r' = exp(zeta w / 2) q_r,n` with
+/// `w = 2 log(q_r conj(q_r,n))` (on the nominal's branch of `q_r`). The relative pose is arm 2
+/// in arm 1's frame (eq. 3-4), so arm 1 stays where `pose` has it and arm 2 moves.
+pub fn blend_relative(
+    pose: &CoopPose,
+    nominal: &CoopPose,
+    measured: &CoopPose,
+    zeta: f64,
+) -> CoopPose {
+    let w = rotation_error(&measured.q_r, &nominal.q_r);
+    let (arm1, _) = arms_from_absolute_relative(pose);
+    with_relative(
+        &arm1,
+        &(nominal.p_r + (measured.p_r - nominal.p_r) * zeta),
+        &(Quat::from_rotation_vector(&(w * zeta)) * nominal.q_r),
+    )
+}
+
+/// The samples where the parts are joined and the environment holds the relative pose
+/// (`docs/teaching.md`, the joined parts): the recorded relative task is blended there with
+/// its own weight `zeta`, reached over `ramp` samples inside each end of `samples`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JoinedSpan {
+    pub samples: Range<usize>,
+    pub zeta: f64,
+    pub ramp: usize,
+}
+
+impl JoinedSpan {
+    /// How far sample `k` is inside the span, 0 (outside) to 1 (past the ramps).
+    fn depth(&self, k: usize) -> f64 {
+        if !self.samples.contains(&k) {
+            return 0.0;
+        }
+        let ramp = self.ramp.max(1) as f64;
+        let from_start = (k - self.samples.start + 1) as f64;
+        let to_end = (self.samples.end - k) as f64;
+        (from_start.min(to_end) / ramp).min(1.0)
+    }
 }
 
 /// The nominal path sampled on a uniform time grid: what refinement edits and re-encodes.
@@ -122,13 +167,16 @@ impl NominalPath {
     /// part of an insertion the operator could not reach yet follows the corrected mouth
     /// instead of heading for the walls. Samples of other stretches are not touched by that.
     /// The path's start is pinned: the weight ramps up from 0 over its first `extend` samples
-    /// (the skill starts where its initial configuration puts the robot). Returns the range of
-    /// samples that changed (empty when none did).
+    /// (the skill starts where its initial configuration puts the robot). Within `joined` the
+    /// relative task of a recorded sample takes the span's weight instead of `zeta`
+    /// ([`blend_relative`]; eased in from the arms' blend over the span's ramps). Returns the
+    /// range of samples that changed (empty when none did).
     pub fn blend_in(
         &mut self,
         recorded: &[(usize, CoopPose)],
         zeta: f64,
         extend: usize,
+        joined: Option<&JoinedSpan>,
     ) -> Range<usize> {
         let n = self.poses.len();
         let mut last: Vec<Option<CoopPose>> = vec![None; n];
@@ -145,7 +193,14 @@ impl NominalPath {
         let mut mark = |k: usize| changed = changed.start.min(k)..changed.end.max(k + 1);
         for k in 0..n {
             if let Some(pose) = &last[k] {
-                self.poses[k] = blend(&self.poses[k], pose, zeta * pin(k));
+                let arms = blend(&self.poses[k], pose, zeta * pin(k));
+                self.poses[k] = match joined.map(|j| (j, j.depth(k))) {
+                    Some((j, depth)) if depth > 0.0 => {
+                        let held = blend_relative(&arms, &self.poses[k], pose, j.zeta * pin(k));
+                        blend_relative(&arms, &arms, &held, depth)
+                    }
+                    _ => arms,
+                };
                 mark(k);
             }
         }
@@ -920,7 +975,7 @@ mod tests {
                     (k, p)
                 })
                 .collect();
-            let changed = path.blend_in(&rec, 0.8, 4);
+            let changed = path.blend_in(&rec, 0.8, 4, None);
             assert!(!changed.is_empty());
             t.update(&path.poses, changed);
             assert_eq!(t.dirs, tangents(&path.poses, step));
@@ -1041,7 +1096,7 @@ mod tests {
             })
             .collect();
         // the stretch, 8 samples past each end
-        assert_eq!(path.blend_in(&rec, 0.8, 4), 2..28);
+        assert_eq!(path.blend_in(&rec, 0.8, 4, None), 2..28);
         let dz = |k: usize| path.poses[k].p_a.z - poses[k].p_a.z;
         for k in 6..=23 {
             // the stretch, and its end corrections carried on for 4 samples both ways
@@ -1058,6 +1113,57 @@ mod tests {
         assert!(dz(1).abs() < 1e-15 && dz(0).abs() < 1e-15);
         // x moved with the path: only z changed
         assert!((path.poses[15].p_a.x - poses[15].p_a.x).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_relative_task_takes_the_joined_weight_inside_the_span() {
+        let poses: Vec<CoopPose> = (0..40).map(|k| pose(0.4 + 0.001 * k as f64, 0.0)).collect();
+        let mut path = NominalPath {
+            times: (0..40).map(|k| k as f64 * 0.01).collect(),
+            phases: vec![1.0; 40],
+            poses: poses.clone(),
+        };
+        // every sample recorded with the hands 1 cm further apart (relative y) and B turned
+        // 0.2 rad more about relative z; the parts are joined on samples 20..30
+        let turn = Quat::from_axis_angle(&Vector3::z(), 0.2).unwrap();
+        let rec: Vec<(usize, CoopPose)> = (0..40)
+            .map(|k| {
+                let mut p = poses[k];
+                p.p_r.y += 0.01;
+                p.q_r = turn * p.q_r;
+                (k, p)
+            })
+            .collect();
+        let joined = JoinedSpan {
+            samples: 20..30,
+            zeta: 1.0,
+            ramp: 2,
+        };
+        path.blend_in(&rec, 0.5, 1, Some(&joined));
+        let mut arms_only = NominalPath {
+            poses: poses.clone(),
+            ..path.clone()
+        };
+        arms_only.blend_in(&rec, 0.5, 1, None);
+        let dy = |k: usize| path.poses[k].p_r.y - poses[k].p_r.y;
+        let angle = |k: usize| rotation_error(&path.poses[k].q_r, &poses[k].q_r).z;
+        // past the ramps the relative task is the recorded one (eq. 19-20 at zeta = 1) ...
+        for k in 21..29 {
+            assert!((dy(k) - 0.01).abs() < 1e-12, "{k}: {}", dy(k));
+            assert!((angle(k) - 0.2).abs() < 1e-9, "{k}: {}", angle(k));
+            // ... and arm 1 where the arms' blend put it (the relative pose moves arm 2)
+            let (a1, _) = arms_from_absolute_relative(&path.poses[k]);
+            let (b1, _) = arms_from_absolute_relative(&arms_only.poses[k]);
+            assert!((a1.p - b1.p).norm() < 1e-12, "{k}");
+            assert!(rotation_error(&a1.q, &b1.q).norm() < 1e-9, "{k}");
+        }
+        // on a ramp's first sample half way from the arms' blend, outside the span the arms'
+        // blend alone
+        let half = 0.5 * (arms_only.poses[20].p_r.y - poses[20].p_r.y + 0.01);
+        assert!((dy(20) - half).abs() < 1e-12, "{} {half}", dy(20));
+        for k in (0..20).chain(30..40) {
+            assert_eq!(path.poses[k], arms_only.poses[k], "{k}");
+        }
     }
 
     #[test]

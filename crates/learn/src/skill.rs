@@ -223,6 +223,24 @@ singular at the task's 180 deg relative rotation), p_r = R_a^T (p2 - p1); phase 
 exp(-alpha_x t / tau)";
 
 impl Skill {
+    /// The phases `(from, to)` where the parts are joined: from the end of the plan's first
+    /// `relative insertion` to the first gripper event after it (the skill's final phase
+    /// without one). `None` without a relative insertion.
+    pub fn joined_phases(&self) -> Option<(f64, f64)> {
+        let from = self
+            .segments
+            .iter()
+            .find(|s| s.label == "relative insertion")?
+            .x_end;
+        let to = self
+            .gripper
+            .iter()
+            .map(|g| g.x)
+            .filter(|&x| x < from)
+            .fold(self.dmp.final_phase(), f64::max);
+        Some((from, to))
+    }
+
     /// The skill as pretty-printed JSON.
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("a skill always serialises")

@@ -190,6 +190,23 @@ fn skill_file_round_trips_and_reports_centimetre_insertion_errors() {
     assert!(back.refinement.nu.is_none() && back.refinement.cycles == 0);
     assert_eq!(back.gripper.len(), 1);
     assert_eq!(back.gripper[0].t, back.segments[4].t_start);
+    // the parts are joined from the relative insertion's end to the release
+    assert_eq!(back.segments[1].label, "relative insertion");
+    assert_eq!(
+        back.joined_phases(),
+        Some((back.segments[1].x_end, back.gripper[0].x))
+    );
+    let mut no_release = back.clone();
+    no_release.gripper.clear();
+    assert_eq!(
+        no_release.joined_phases(),
+        Some((back.segments[1].x_end, back.dmp.final_phase()))
+    );
+    let mut no_insertion = back.clone();
+    no_insertion
+        .segments
+        .retain(|s| s.label != "relative insertion");
+    assert_eq!(no_insertion.joined_phases(), None);
     assert_eq!(back.spread.phase.len(), back.spread.p_a.len());
     assert!(back.dmp.reverse().first.first.goal() != back.dmp.forward().first.first.goal());
     let e = evaluate(&back, &set.truth_file(&SynthSettings::default())).unwrap();

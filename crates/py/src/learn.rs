@@ -591,17 +591,23 @@ fn coop_path(what: &str, p: (R2<'_>, R2<'_>, R2<'_>, R2<'_>)) -> PyResult<Vec<Co
 
 /// Eq. 19-20 (corrected) per arm for a whole path: the nominal `(p_a, q_a, p_r, q_r)` and the
 /// measured path at the same phases blended with weight `zeta` in [0, 1] (1 = the measured
-/// path). Returns a dict of `(K, 3|4)` arrays `p_a, q_a, p_r, q_r` (plus arm poses).
+/// path). With `zeta_relative` the relative task then takes that weight instead, arm 1 staying
+/// where the arms' blend put it (teach mode's blend where the parts are joined,
+/// docs/teaching.md). Returns a dict of `(K, 3|4)` arrays `p_a, q_a, p_r, q_r` (plus arm
+/// poses).
 #[pyfunction]
-#[pyo3(signature = (nominal, measured, zeta=0.8))]
+#[pyo3(signature = (nominal, measured, zeta=0.8, zeta_relative=None))]
 fn blend<'py>(
     py: Python<'py>,
     nominal: (R2<'_>, R2<'_>, R2<'_>, R2<'_>),
     measured: (R2<'_>, R2<'_>, R2<'_>, R2<'_>),
     zeta: f64,
+    zeta_relative: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    if !(zeta.is_finite() && (0.0..=1.0).contains(&zeta)) {
-        return Err(value_error(format!("zeta must be in [0, 1], got {zeta:?}")));
+    for (name, z) in [("zeta", Some(zeta)), ("zeta_relative", zeta_relative)] {
+        if let Some(z) = z.filter(|z| !(z.is_finite() && (0.0..=1.0).contains(z))) {
+            return Err(value_error(format!("{name} must be in [0, 1], got {z:?}")));
+        }
     }
     let n = coop_path("nominal", nominal)?;
     let m = coop_path("measured", measured)?;
@@ -615,7 +621,13 @@ fn blend<'py>(
     let out: Vec<CoopPose> = n
         .iter()
         .zip(&m)
-        .map(|(a, b)| pl::refine::blend(a, b, zeta))
+        .map(|(a, b)| {
+            let arms = pl::refine::blend(a, b, zeta);
+            match zeta_relative {
+                Some(z) => pl::refine::blend_relative(&arms, a, b, z),
+                None => arms,
+            }
+        })
         .collect();
     let times: Vec<f64> = (0..out.len()).map(|k| k as f64).collect();
     coop_dict(py, &times, &out)

@@ -503,6 +503,10 @@ pub struct TeachConfig {
     pub nu_filter_s: f64,
     /// Eq. 19-20 blend weight `zeta` in [0, 1] (paper: 0.8).
     pub zeta: f64,
+    /// Blend weight of the relative task where the parts are joined (from the end of the
+    /// skill's relative insertion to its release), in [0, 1], default 1: the environment holds
+    /// the relative pose there, so the recorded one is the parts' own (docs/teaching.md).
+    pub zeta_joined: f64,
     /// Samples past the end of a recorded stretch (inside the path) over which its end
     /// correction carries on, then fades over as many (no kink; the unreached rest of an
     /// insertion follows the corrected part), 0..=1000.
@@ -558,6 +562,7 @@ impl Default for TeachConfig {
             turn_nu: 0.2,
             nu_filter_s: 0.03,
             zeta: 0.8,
+            zeta_joined: 1.0,
             blend_extend: 50,
             min_turn_samples: 5,
             handover_ticks: 20,
@@ -650,6 +655,7 @@ impl TeachConfig {
                 ("turn_nu", self.turn_nu, 0.0, self.nu_max),
                 ("nu_filter_s", self.nu_filter_s, 0.0, 1.0),
                 ("zeta", self.zeta, 0.0, 1.0),
+                ("zeta_joined", self.zeta_joined, 0.0, 1.0),
                 ("sample_rate", self.sample_rate, 10.0, 500.0),
                 ("tangent_min_step", self.tangent_min_step, 1e-6, 0.1),
                 ("alpha_s", self.alpha_s, 1e-6, 1.0),

@@ -23,9 +23,11 @@
 //! on the absolute and relative positions; `record_nu` / `record_contact` = false drop one). At
 //! every change of direction the stretch recorded since the previous change (at least
 //! `min_turn_samples` of them: a shorter flicker of the push is no pass) is blended into the
-//! nominal (eq. 19-20, per arm, `zeta`; where the stretch ends inside the path its end correction carries on for `blend_extend` samples and fades
-//! over as many, so the path has no kink and the unreached rest of an insertion follows the
-//! corrected mouth) and
+//! nominal (eq. 19-20, per arm, `zeta`; where the stretch ends inside the path its end
+//! correction carries on for `blend_extend` samples and fades over as many, so the path has no
+//! kink and the unreached rest of an insertion follows the corrected mouth; where the parts
+//! are joined, from the skill's relative insertion to its release, the relative task at
+//! `zeta_joined`, docs/teaching.md) and
 //! re-encoded into forward and reverse DMPs by a worker thread; the new DMP replaces the old
 //! one between two ticks and continues from the current DMP state (same phase, pose and
 //! velocity: no jump in the reference), and the old one travels back to the worker to be
@@ -43,7 +45,7 @@ use nalgebra::Vector3;
 use pbd_dmp::{BimanualDmp, BimanualSystem, DmpFitter, DmpState};
 use pbd_dualarm::{CoopPose, Data, Model, Pose, Vector12};
 use pbd_learn::refine::{
-    phase_index, refined_skill, EstimatorSettings, NominalPath, PathTangents, Profiles,
+    phase_index, refined_skill, EstimatorSettings, JoinedSpan, NominalPath, PathTangents, Profiles,
     StiffnessEstimator,
 };
 use pbd_learn::Skill;
@@ -217,9 +219,15 @@ impl Teach {
         let (to_worker, worker_in) = rtrb::RingBuffer::new(WORKER_RING);
         let (dmp_out, from_worker) = rtrb::RingBuffer::new(8);
         let (report_out, reports) = rtrb::RingBuffer::new(64);
+        let joined = skill.joined_phases().map(|(from, to)| JoinedSpan {
+            samples: phase_index(from, alpha_x, n)..phase_index(to, alpha_x, n),
+            zeta: cfg.zeta_joined,
+            ramp: cfg.blend_extend,
+        });
         let worker = Worker {
             model: model.clone(),
             skill,
+            joined,
             path,
             zeta: cfg.zeta,
             extend: cfg.blend_extend,
@@ -627,6 +635,8 @@ struct Worker {
     path: NominalPath,
     zeta: f64,
     extend: usize,
+    /// Where the parts are joined (`[teach] zeta_joined`; none without a relative insertion).
+    joined: Option<JoinedSpan>,
     /// Keep the samples' forces and stiffness (`[teach] record_contact`).
     record_contact: bool,
     /// Keep the samples' `nu` (`[teach] record_nu`).
@@ -645,7 +655,9 @@ impl Worker {
     /// Blends the samples recorded since the last turn into the path (eq. 19-20) and updates
     /// the tangents where it changed.
     fn blend_pending(&mut self) {
-        let changed = self.path.blend_in(&self.pending, self.zeta, self.extend);
+        let changed =
+            self.path
+                .blend_in(&self.pending, self.zeta, self.extend, self.joined.as_ref());
         self.tangents.update(&self.path.poses, changed);
         self.pending.clear();
     }

@@ -40,6 +40,8 @@ fn non_finite_or_out_of_range_settings_are_refused_naming_them() {
             "[[script]]\nname = \"a\"\nduration = 1.0\npayload_mass = [0.1, -1.0]\n",
             "script[0].payload_mass[1]",
         ),
+        ("[teach]\nzeta_joined = 1.5\n", "teach.zeta_joined"),
+        ("[teach]\nzeta_joined = nan\n", "teach.zeta_joined"),
         ("[log]\ncapacity = 0\n", "log.capacity"),
         ("[log]\ncapacity = 4611686018427387904\n", "log.capacity"),
     ] {

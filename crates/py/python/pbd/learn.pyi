@@ -136,8 +136,10 @@ def evaluate_skill(skill_json: str, truth_path: _Path) -> dict[str, Any]:
     """Scores a skill file (JSON text) against a demo set's `truth.json`."""
 def run_embedded_demo(demo_dir: _Path | None = None, output: _Path | None = None) -> dict[str, Any]:
     """The embedded default demos -> skill file -> its errors at the two insertion points."""
-def blend(nominal: _CoopPath, measured: _CoopPath, zeta: float = 0.8) -> dict[str, _Array]:
-    """Eq. 19-20 (corrected) per arm for a whole path `(p_a, q_a, p_r, q_r)`."""
+def blend(nominal: _CoopPath, measured: _CoopPath, zeta: float = 0.8,
+          zeta_relative: float | None = None) -> dict[str, _Array]:
+    """Eq. 19-20 (corrected) per arm for a whole path `(p_a, q_a, p_r, q_r)`; with
+    `zeta_relative` the relative task takes that weight instead, arm 1 kept (the joined parts)."""
 def tangents(path: _CoopPath, min_step: float = 0.03) -> _Array:
     """Eq. 18's path directions per sample, `(K, 12)`."""
 def w_a_schedule(times: ArrayLike, f_a: ArrayLike, *, onset_force: float = 5.0, median_s: float = 0.3,
