@@ -26,8 +26,8 @@ checked against the calibration fixture's known springs.
    points and the re-encode time, then a table of each seed's path error at the relative and
    the absolute insertion point, LfO and refined (`insertion_path_error_mm` is the mean of the
    refined pair over the seeds that assemble) and B's pose as it enters A's mouth
-   (`mouth_error`: the stroke into the mouth, which the relative point's nearest point, in the
-   joined stretch, does not see), with how far each seed's speed pass got (the
+   (`demo_teach.mouth_error`: the stroke into the mouth, which the relative point's nearest
+   point, in the joined stretch, does not see), with how far each seed's speed pass got (the
    sweep that teaches `nu(x)`; short of the absolute insertion's end the rest of `nu(x)` is
    the refinement's, docs/teaching.md).
 
@@ -58,7 +58,7 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "sim"))
 
-from pbd import dmp, dualarm, learn, log, quat  # noqa: E402
+from pbd import dmp, dualarm, learn, log  # noqa: E402
 from pbd_sim import scene  # noqa: E402
 from pbd_sim.operator import TruthPath  # noqa: E402
 from pbd_sim.plant import Plant, PlantConfig  # noqa: E402
@@ -211,32 +211,6 @@ def fixture_run(a, out: pathlib.Path, base_skill: pathlib.Path, k: float, paced_
             "plate_travel_mm": 1e3 * float(tr["displacement"].max())}
 
 
-def mouth_error(skill: pathlib.Path, truth: dict, s_end: float) -> tuple[float, float]:
-    """B's pose in A's TCP frame as B enters A's mouth, against the skill's path: the truth's
-    last instant before `s_end` at which B's remaining travel to its pose at `s_end` is the
-    insertion depth, and the nearest point of the skill's path up to its point nearest that
-    end pose. (mm, deg). The relative insertion point's nearest point lies where the parts are
-    joined (docs/teaching.md, the joined parts); this is the stroke into the mouth."""
-    def relative(p1, q1, p2, q2):
-        c1 = quat.conj(np.asarray(q1, float))
-        return quat.rotate(c1, np.asarray(p2, float) - np.asarray(p1, float)), quat.mul(c1, np.asarray(q2, float))
-
-    t = np.asarray(truth["t"])
-    poses = [relative(*(truth[f][j] for f in ("p1", "q1", "p2", "q2"))) for j in range(len(t))]
-    j_end = int(np.argmin(np.abs(t - s_end)))
-    end = poses[j_end][0]
-    depth = scene.SceneParams().depth
-    j = max((i for i in range(j_end) if np.linalg.norm(poses[i][0] - end) >= depth), default=0)
-    model = dmp.BimanualDmp.from_json(json.dumps(json.loads(skill.read_text())["dmp"]))
-    n = int(round(model.tau / 0.002))
-    _, pa, qa, pr, qr = model.rollout(0.002, np.ones(n))
-    path = [relative(*dualarm.arms_from_absolute_relative(pa[k], qa[k], pr[k], qr[k])) for k in range(n)]
-    k_end = int(np.argmin([np.linalg.norm(p - end) for p, _ in path]))
-    k = int(np.argmin([np.linalg.norm(p - poses[j][0]) for p, _ in path[:k_end + 1]]))
-    angle = np.degrees(np.linalg.norm(quat.rotation_error(path[k][1], poses[j][1])))
-    return float(np.linalg.norm(path[k][0] - poses[j][0]) * 1e3), float(angle)
-
-
 def overrun_attribution(mcap: pathlib.Path) -> dict:
     """Overruns of a paced session in the loop-statistics windows (``STATS_TICKS`` ticks) that
     overlap a re-encode (from a turn to its hand-over: the worker computes meanwhile), against
@@ -310,7 +284,8 @@ def main(argv=None) -> int:
                 # position errors [mm] at each insertion point: [LfO, refined]
                 r["path_error_mm"] = {n: [round(ie["lfo"][n][0], 2), round(ie["refined"][n][0], 2)] for n in ie["refined"]}
                 truth = json.loads((d / "truth_path.json").read_text())
-                r["mouth_error"] = [[round(v, 2) for v in mouth_error(f, truth, teach.S_REL)]
+                depth = scene.SceneParams().depth
+                r["mouth_error"] = [[round(v, 2) for v in teach.mouth_error(f, truth, depth)]
                                     for f in (lfo, pathlib.Path(r["skill"]))]
                 r = {k: v for k, v in r.items() if k not in ("insertion_errors", "figures")}
             except (RuntimeError, subprocess.TimeoutExpired) as e:  # a session that died: a failure

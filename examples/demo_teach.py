@@ -171,35 +171,58 @@ def rot_deg(qa, qb) -> float:
     return math.degrees(2.0 * math.acos(min(1.0, d)))
 
 
+def relative_pose(p1, q1, p2, q2):
+    """B's TCP in A's TCP frame: position and orientation."""
+    c1 = quat.conj(np.asarray(q1, float))
+    return quat.rotate(c1, np.asarray(p2, float) - np.asarray(p1, float)), quat.mul(c1, np.asarray(q2, float))
+
+
+def skill_arms(skill_path: pathlib.Path) -> list:
+    """Both arms' poses along the skill's DMP at the nominal speed, every 2 ms."""
+    model = dmp.BimanualDmp.from_json(json.dumps(json.loads(skill_path.read_text())["dmp"]))
+    n = int(round(model.tau / 0.002))
+    _, pa, qa, pr, qr = model.rollout(0.002, np.ones(n))
+    return [dualarm.arms_from_absolute_relative(pa[k], qa[k], pr[k], qr[k]) for k in range(len(pa))]
+
+
 def insertion_errors(skill_path: pathlib.Path, truth: dict) -> dict:
     """Path error of the skill's DMP at the task's two insertion points (the truth path at
     s = 4.0 and 8.4), in the coordinates each insertion is about, at the point of the skill's
     path nearest to it (refinement moves the path in time too): relative insertion, B's TCP in
     A's TCP frame (position mm, orientation deg); absolute insertion, A's TCP (the left hand's,
     it places the joined tube) in the world. {name: (mm, deg)}."""
-    sk = json.loads(skill_path.read_text())
-    model = dmp.BimanualDmp.from_json(json.dumps(sk["dmp"]))
-    n = int(round(model.tau / 0.002))
-    _, pa, qa, pr, qr = model.rollout(0.002, np.ones(n))
-    arms = [dualarm.arms_from_absolute_relative(pa[k], qa[k], pr[k], qr[k]) for k in range(len(pa))]
-    def relative(p1, q1, p2, q2):
-        c1 = quat.conj(np.asarray(q1, float))
-        return quat.rotate(c1, np.asarray(p2, float) - np.asarray(p1, float)), quat.mul(c1, np.asarray(q2, float))
-
+    arms = skill_arms(skill_path)
     t = np.asarray(truth["t"])
     res = {}
     for name, s in (("relative", S_REL), ("absolute", S_ABS)):
         j = int(np.argmin(np.abs(t - s)))
         P1, Q1, P2, Q2 = (np.asarray(truth[f][j]) for f in ("p1", "q1", "p2", "q2"))
         if name == "relative":
-            tp, tq = relative(P1, Q1, P2, Q2)
-            rel = [relative(*a) for a in arms]
+            tp, tq = relative_pose(P1, Q1, P2, Q2)
+            rel = [relative_pose(*a) for a in arms]
             k = int(np.argmin([np.linalg.norm(r[0] - tp) for r in rel]))
             res[name] = (np.linalg.norm(rel[k][0] - tp) * 1e3, rot_deg(rel[k][1], tq))
         else:
             k = int(np.argmin([np.linalg.norm(a[0] - P1) for a in arms]))
             res[name] = (np.linalg.norm(arms[k][0] - P1) * 1e3, rot_deg(arms[k][1], Q1))
     return res
+
+
+def mouth_error(skill_path: pathlib.Path, truth: dict, depth: float) -> tuple[float, float]:
+    """B's pose in A's TCP frame as B enters A's mouth, against the skill's path: the truth's
+    last instant before s = S_REL at which B's remaining travel to its pose there is the
+    insertion `depth`, and the nearest point of the skill's path up to its point nearest that
+    end pose. (mm, deg). The relative insertion point's nearest point lies where the parts are
+    joined (docs/teaching.md, the joined parts); this is the stroke into the mouth."""
+    t = np.asarray(truth["t"])
+    poses = [relative_pose(*(truth[f][j] for f in ("p1", "q1", "p2", "q2"))) for j in range(len(t))]
+    j_end = int(np.argmin(np.abs(t - S_REL)))
+    end = poses[j_end][0]
+    j = max((i for i in range(j_end) if np.linalg.norm(poses[i][0] - end) >= depth), default=0)
+    path = [relative_pose(*a) for a in skill_arms(skill_path)]
+    k_end = int(np.argmin([np.linalg.norm(p - end) for p, _ in path]))
+    k = int(np.argmin([np.linalg.norm(p - poses[j][0]) for p, _ in path[:k_end + 1]]))
+    return float(np.linalg.norm(path[k][0] - poses[j][0]) * 1e3), rot_deg(path[k][1], poses[j][1])
 
 
 def insertion_passes(log: list[dict], b) -> dict:

@@ -1079,14 +1079,20 @@ mod tests {
         .is_err());
     }
 
-    #[test]
-    fn blend_in_carries_the_correction_past_a_stretch_end() {
+    /// 40 samples 1 mm apart along x, and the path of them.
+    fn straight_path() -> (Vec<CoopPose>, NominalPath) {
         let poses: Vec<CoopPose> = (0..40).map(|k| pose(0.4 + 0.001 * k as f64, 0.0)).collect();
-        let mut path = NominalPath {
+        let path = NominalPath {
             times: (0..40).map(|k| k as f64 * 0.01).collect(),
             phases: vec![1.0; 40],
             poses: poses.clone(),
         };
+        (poses, path)
+    }
+
+    #[test]
+    fn blend_in_carries_the_correction_past_a_stretch_end() {
+        let (poses, mut path) = straight_path();
         // samples 10..=19 pushed 1 cm along z
         let rec: Vec<(usize, CoopPose)> = (10..20)
             .map(|k| {
@@ -1117,12 +1123,7 @@ mod tests {
 
     #[test]
     fn the_relative_task_takes_the_joined_weight_inside_the_span() {
-        let poses: Vec<CoopPose> = (0..40).map(|k| pose(0.4 + 0.001 * k as f64, 0.0)).collect();
-        let mut path = NominalPath {
-            times: (0..40).map(|k| k as f64 * 0.01).collect(),
-            phases: vec![1.0; 40],
-            poses: poses.clone(),
-        };
+        let (poses, mut path) = straight_path();
         // every sample recorded with the hands 1 cm further apart (relative y) and B turned
         // 0.2 rad more about relative z; the parts are joined on samples 20..30
         let turn = Quat::from_axis_angle(&Vector3::z(), 0.2).unwrap();
