@@ -539,6 +539,10 @@ pub struct TeachConfig {
     /// How far along the nominal path from the phase the catch-up looks for the sample
     /// nearest the robot [s of nominal time], 0..=5.
     pub catch_up_window_s: f64,
+    /// How far along the nominal path from the phase the robot's pose is recorded at the
+    /// sample nearest the robot [s of nominal time], 0..=5 (0: at the phase's own sample, as
+    /// eq. 19 indexes it; docs/teaching.md, the loop's row "recording").
+    pub record_window_s: f64,
     /// Record the measured wrenches and the environment stiffness along the phase (eq. 21-25);
     /// `false` records `nu` alone and the saved skill keeps the force and stiffness profiles it
     /// came with (a speed pass that teaches `nu(x)` only, docs/teaching.md).
@@ -574,6 +578,7 @@ impl Default for TeachConfig {
             contact_force: 2.0,
             catch_up_s: 0.0,
             catch_up_window_s: 1.0,
+            record_window_s: 1.0,
             record_contact: true,
             record_nu: true,
         }
@@ -662,6 +667,7 @@ impl TeachConfig {
                 ("contact_force", self.contact_force, 1e-3, 1e3),
                 ("catch_up_s", self.catch_up_s, 0.0, 10.0),
                 ("catch_up_window_s", self.catch_up_window_s, 0.0, 5.0),
+                ("record_window_s", self.record_window_s, 0.0, 5.0),
             ],
         )?;
         if !(1..=4096).contains(&self.window) {

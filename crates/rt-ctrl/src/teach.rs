@@ -14,13 +14,16 @@
 //! reference past a corner of the path, where eq. 18's chord has no component along the
 //! motion; docs/teaching.md).
 //!
-//! Each time the phase crosses a nominal sample the actual absolute/relative pose is recorded
-//! for it, with the positional deflection along each task's part of `t` removed (a push along
-//! the path moves the phase, eq. 18; only the push across it deforms the path; orientations are
-//! kept whole, a learned rotation may be the error being corrected), together with `nu`, the measured
+//! Each time the phase crosses a nominal sample it records `nu`, the measured
 //! absolute/relative wrench (eq. 21-24 from both wrist F/T readings, payload weight removed)
 //! and the environment stiffness estimate (eq. 25, [`pbd_learn::refine::StiffnessEstimator`]
-//! on the absolute and relative positions; `record_nu` / `record_contact` = false drop one). At
+//! on the absolute and relative positions; `record_nu` / `record_contact` = false drop one).
+//! The actual absolute/relative pose is recorded for the sample the robot stands at, with the
+//! positional deflection along each task's part of `t` there removed (a push along the path
+//! moves the phase, eq. 18; only the push across it deforms the path; orientations are kept
+//! whole, a learned rotation may be the error being corrected): inside the skill's relative
+//! insertion the sample nearest the robot (the phase runs behind a pushed robot, by 4 cm in
+//! the bore), elsewhere the phase's own. At
 //! every change of direction the stretch recorded since the previous change (at least
 //! `min_turn_samples` of them: a shorter flicker of the push is no pass) is blended into the
 //! nominal (eq. 19-20, per arm, `zeta`; where the stretch ends inside the path its end
@@ -70,8 +73,6 @@ pub struct TeachDmp {
 #[derive(Debug, Clone, Copy)]
 pub struct CrossedSample {
     pub index: u32,
-    /// Actual pose with the deflection along the path removed.
-    pub pose: CoopPose,
     pub nu: f64,
     /// Measured `[F_a, M_a, F_r, M_r]` (robot on environment, eq. 21-24).
     pub force: [f64; 12],
@@ -84,6 +85,12 @@ pub struct CrossedSample {
 #[allow(clippy::large_enum_variant)]
 pub enum ToWorker {
     Sample(CrossedSample),
+    /// The robot's pose for the nominal sample `index` it stands at (deflection along the path
+    /// removed).
+    Pose {
+        index: u32,
+        pose: CoopPose,
+    },
     /// The direction changed: blend what was recorded since the previous change (`cycle` is
     /// the new cycle count).
     Turn {
@@ -142,6 +149,11 @@ pub struct Teach {
     /// Samples crossed since the last turn.
     since_turn: usize,
     last_index: Option<usize>,
+    /// The nominal sample the robot stood at when its pose was last recorded.
+    last_pose_index: Option<usize>,
+    /// The samples of the skill's relative insertion: there a pose is recorded at the sample
+    /// nearest the robot, elsewhere at the phase's.
+    robot_indexed: std::ops::Range<usize>,
     estimators: [StiffnessEstimator; 2],
     sigma: [f64; 6],
     force: [f64; 12],
@@ -219,6 +231,13 @@ impl Teach {
         let (to_worker, worker_in) = rtrb::RingBuffer::new(WORKER_RING);
         let (dmp_out, from_worker) = rtrb::RingBuffer::new(8);
         let (report_out, reports) = rtrb::RingBuffer::new(64);
+        let robot_indexed = skill
+            .segments
+            .iter()
+            .find(|s| s.label == "relative insertion")
+            .map_or(0..0, |s| {
+                phase_index(s.x_start, alpha_x, n)..phase_index(s.x_end, alpha_x, n) + 1
+            });
         let joined = skill.joined_phases().map(|(from, to)| JoinedSpan {
             samples: phase_index(from, alpha_x, n)..phase_index(to, alpha_x, n),
             zeta: cfg.zeta_joined,
@@ -264,6 +283,8 @@ impl Teach {
             cycle: 0,
             since_turn: 0,
             last_index: None,
+            last_pose_index: None,
+            robot_indexed,
             estimators,
             sigma: [0.0; 6],
             force: [0.0; 12],
@@ -470,7 +491,6 @@ impl Teach {
         // record the samples the phase crossed since the last tick
         let from = self.last_index.unwrap_or(k);
         if self.last_index != Some(k) {
-            let pose = without_along_path(&actual, reference, &dir);
             let (lo, hi) = if from <= k { (from, k) } else { (k, from) };
             for index in lo..=hi {
                 if self.last_index == Some(index) {
@@ -478,7 +498,6 @@ impl Teach {
                 }
                 let sample = CrossedSample {
                     index: index as u32,
-                    pose,
                     nu: self.nu,
                     force: self.force,
                     stiffness: self.sigma,
@@ -490,7 +509,46 @@ impl Teach {
             }
             self.last_index = Some(k);
         }
+        self.record_pose(&actual, reference, k);
         turned
+    }
+
+    /// Records the robot's pose for the nominal samples it crossed since the last tick. Inside
+    /// the skill's relative insertion the sample it stands at is the one nearest it within
+    /// `record_window_s` of the phase's sample `k`: the phase runs behind a pushed robot by the
+    /// deflection that drives eq. 18 (some 4 cm of the relative task at the teaching
+    /// stiffness), and across a tilted bore that lag would read as a lateral correction
+    /// (docs/teaching.md, the loop's row "recording"). Elsewhere it is `k`.
+    fn record_pose(&mut self, actual: &CoopPose, reference: &CoopPose, k: usize) {
+        let w = (self.cfg.record_window_s * self.cfg.sample_rate).round() as usize;
+        let j = if self.robot_indexed.contains(&k) {
+            nearest_sample(&self.current.positions, actual, k, w).0
+        } else {
+            k
+        };
+        if self.last_pose_index == Some(j) {
+            return;
+        }
+        let from = self.last_pose_index.unwrap_or(j);
+        let (lo, hi) = if from <= j { (from, j) } else { (j, from) };
+        for index in lo..=hi {
+            if self.last_pose_index == Some(index) {
+                continue;
+            }
+            let at = if index == k {
+                *reference
+            } else {
+                at_sample(&self.current.positions[index], reference)
+            };
+            let sample = ToWorker::Pose {
+                index: index as u32,
+                pose: without_along_path(actual, &at, &self.current.tangents[index]),
+            };
+            if self.to_worker.push(sample).is_err() {
+                self.dropped += 1;
+            }
+        }
+        self.last_pose_index = Some(j);
     }
 
     /// The speed that brings the phase to where along the path the robot is within
@@ -502,23 +560,9 @@ impl Teach {
         if self.cfg.catch_up_s <= 0.0 {
             return 0.0;
         }
-        let positions = &self.current.positions;
         let w = (self.cfg.catch_up_window_s * self.cfg.sample_rate).round() as usize;
-        let (lo, hi) = (k.saturating_sub(w), (k + w).min(positions.len() - 1));
-        let distance = |j: usize| {
-            let s = &positions[j];
-            (actual.p_a - Vector3::new(s[0], s[1], s[2])).norm()
-                + (actual.p_r - Vector3::new(s[3], s[4], s[5])).norm()
-        };
-        let (mut best, mut d_best) = (k, distance(k));
-        let d_k = d_best;
-        for j in lo..=hi {
-            let d = distance(j);
-            if d < d_best {
-                (best, d_best) = (j, d);
-            }
-        }
-        if d_k - d_best < CATCH_UP_MIN_GAIN {
+        let (best, gain) = nearest_sample(&self.current.positions, actual, k, w);
+        if gain < CATCH_UP_MIN_GAIN {
             return 0.0;
         }
         (best as f64 - k as f64) / (self.cfg.sample_rate * self.cfg.catch_up_s)
@@ -591,6 +635,39 @@ fn sample_positions(poses: &[CoopPose]) -> Vec<[f64; 6]> {
         .iter()
         .map(|c| [c.p_a.x, c.p_a.y, c.p_a.z, c.p_r.x, c.p_r.y, c.p_r.z])
         .collect()
+}
+
+/// The nominal sample nearest the robot (over `|p_a| + |p_r|`) within `w` samples of `k`,
+/// the first of equal ones from `k` outwards (a pause's equal samples stay at the phase), and
+/// how much nearer it is than sample `k` [m].
+fn nearest_sample(positions: &[[f64; 6]], actual: &CoopPose, k: usize, w: usize) -> (usize, f64) {
+    let distance = |j: usize| {
+        let s = &positions[j];
+        (actual.p_a - Vector3::new(s[0], s[1], s[2])).norm()
+            + (actual.p_r - Vector3::new(s[3], s[4], s[5])).norm()
+    };
+    let d_k = distance(k);
+    let (mut best, mut d_best) = (k, d_k);
+    for step in 1..=w {
+        for j in [k.checked_sub(step), Some(k + step)].into_iter().flatten() {
+            if j < positions.len() {
+                let d = distance(j);
+                if d < d_best {
+                    (best, d_best) = (j, d);
+                }
+            }
+        }
+    }
+    (best, d_k - d_best)
+}
+
+/// `pose` with its positions replaced by a nominal sample's `[p_a; p_r]`.
+fn at_sample(s: &[f64; 6], pose: &CoopPose) -> CoopPose {
+    CoopPose {
+        p_a: Vector3::new(s[0], s[1], s[2]),
+        p_r: Vector3::new(s[3], s[4], s[5]),
+        ..*pose
+    }
 }
 
 /// `actual` with its positional deviation from `reference` along the path removed, per task:
@@ -673,7 +750,6 @@ impl Worker {
                 Ok(ToWorker::Sample(s)) => {
                     let k = s.index as usize;
                     if k < self.path.poses.len() {
-                        self.pending.push((k, s.pose));
                         if self.record_nu {
                             self.profiles.nu[k] = Some(s.nu);
                         }
@@ -681,6 +757,11 @@ impl Worker {
                             self.profiles.force[k] = Some(s.force);
                             self.profiles.stiffness[k] = Some(s.stiffness);
                         }
+                    }
+                }
+                Ok(ToWorker::Pose { index, pose }) => {
+                    if (index as usize) < self.path.poses.len() {
+                        self.pending.push((index as usize, pose));
                     }
                 }
                 Ok(ToWorker::Turn { cycle }) => {
@@ -734,6 +815,70 @@ impl Worker {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
+    /// The relative part of a straight nominal along y, 1 mm per sample (the absolute part
+    /// still), and its tangents.
+    fn straight_bore(n: usize) -> (Vec<[f64; 6]>, Vec<[f64; 12]>) {
+        let positions = (0..n)
+            .map(|j| [0.5, 0.0, 1.0, 0.0, j as f64 * 1e-3, 0.0])
+            .collect();
+        let mut t = [0.0; 12];
+        t[4] = 1.0;
+        (positions, vec![t; n])
+    }
+
+    fn pose(p_r: Vector3<f64>) -> CoopPose {
+        CoopPose {
+            p_a: Vector3::new(0.5, 0.0, 1.0),
+            q_a: Quat::default(),
+            p_r,
+            q_r: Quat::default(),
+        }
+    }
+
+    /// The bore runs 6 deg off the nominal; the phase is at sample 10 and the robot, pushed
+    /// along the bore, 40 mm ahead of it. Recorded at the robot's own sample, the pose keeps
+    /// the bore's lateral offset there (`50 mm sin 6 deg`); recorded at the phase's sample
+    /// with the deflection along the path removed, it would carry the lateral offset of a
+    /// point 40 mm further on (the 4 mm of docs/teaching.md, "recording").
+    #[test]
+    fn a_pose_is_recorded_at_the_sample_the_robot_stands_at() {
+        let (positions, tangents) = straight_bore(200);
+        let tilt = 6f64.to_radians();
+        let along = 0.050;
+        let robot = pose(Vector3::new(along * tilt.sin(), along * tilt.cos(), 0.0));
+        let k = 10;
+        let (j, gain) = nearest_sample(&positions, &robot, k, 100);
+        assert_eq!(j, (along * tilt.cos() * 1e3).round() as usize);
+        // nearer than the phase's sample by the lag less the lateral offset
+        let (x, y) = (robot.p_r.x, robot.p_r.y - positions[j][4]);
+        let lag = robot.p_r.y - positions[k][4];
+        let expected = x.hypot(lag) - x.hypot(y);
+        assert!(
+            (gain - expected).abs() < 1e-12,
+            "nearer by {gain} m, not {expected}"
+        );
+        let at_robot = without_along_path(&robot, &at_sample(&positions[j], &robot), &tangents[j]);
+        assert!((at_robot.p_r.x - along * tilt.sin()).abs() < 1e-12);
+        assert!((at_robot.p_r.y - positions[j][4]).abs() < 1e-12);
+        // at the phase: the robot's lateral offset lands 40 mm earlier on the path, where the
+        // bore is only `10 mm tan 6 deg` off
+        let at_phase = without_along_path(&robot, &at_sample(&positions[k], &robot), &tangents[k]);
+        assert!((at_phase.p_r.y - positions[k][4]).abs() < 1e-12);
+        assert!((at_phase.p_r.x - along * tilt.sin()).abs() < 1e-12);
+        // a window of 0 is the phase's own sample (eq. 19 as printed)
+        assert_eq!(nearest_sample(&positions, &robot, k, 0), (k, 0.0));
+    }
+
+    /// In a pause (equal samples) the phase's own sample is kept, not the first of the pause.
+    #[test]
+    fn a_pause_keeps_the_phase_sample() {
+        let positions = vec![[0.5, 0.0, 1.0, 0.0, 0.0, 0.0]; 50];
+        let robot = pose(Vector3::new(0.002, 0.0, 0.0));
+        assert_eq!(nearest_sample(&positions, &robot, 30, 20), (30, 0.0));
+    }
+
     #[test]
     fn the_paced_worker_yields_to_the_loop() {
         let policy = std::thread::spawn(|| {
