@@ -539,9 +539,9 @@ pub struct TeachConfig {
     /// How far along the nominal path from the phase the catch-up looks for the sample
     /// nearest the robot [s of nominal time], 0..=5.
     pub catch_up_window_s: f64,
-    /// How far along the nominal path from the phase the robot's pose is recorded at the
-    /// sample nearest the robot [s of nominal time], 0..=5 (0: at the phase's own sample, as
-    /// eq. 19 indexes it; docs/teaching.md, the loop's row "recording").
+    /// Inside the skill's relative insertion the robot's pose is recorded at the nominal sample
+    /// nearest the robot within this much of the phase's [s of nominal time], 0..=5 (0: at the
+    /// phase's own sample, as eq. 19 indexes it; docs/teaching.md, the loop's row "recording").
     pub record_window_s: f64,
     /// Record the measured wrenches and the environment stiffness along the phase (eq. 21-25);
     /// `false` records `nu` alone and the saved skill keeps the force and stiffness profiles it
