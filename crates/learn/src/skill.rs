@@ -223,15 +223,20 @@ singular at the task's 180 deg relative rotation), p_r = R_a^T (p2 - p1); phase 
 exp(-alpha_x t / tau)";
 
 impl Skill {
+    /// The phases `(start, end)` of the plan's first `relative insertion` (`start > end`).
+    /// `None` without one.
+    pub fn relative_insertion_phases(&self) -> Option<(f64, f64)> {
+        self.segments
+            .iter()
+            .find(|s| s.label == "relative insertion")
+            .map(|s| (s.x_start, s.x_end))
+    }
+
     /// The phases `(from, to)` where the parts are joined: from the end of the plan's first
     /// `relative insertion` to the first gripper event after it (the skill's final phase
     /// without one). `None` without a relative insertion.
     pub fn joined_phases(&self) -> Option<(f64, f64)> {
-        let from = self
-            .segments
-            .iter()
-            .find(|s| s.label == "relative insertion")?
-            .x_end;
+        let (_, from) = self.relative_insertion_phases()?;
         let to = self
             .gripper
             .iter()

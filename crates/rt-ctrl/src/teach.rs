@@ -232,11 +232,9 @@ impl Teach {
         let (dmp_out, from_worker) = rtrb::RingBuffer::new(8);
         let (report_out, reports) = rtrb::RingBuffer::new(64);
         let robot_indexed = skill
-            .segments
-            .iter()
-            .find(|s| s.label == "relative insertion")
-            .map_or(0..0, |s| {
-                phase_index(s.x_start, alpha_x, n)..phase_index(s.x_end, alpha_x, n) + 1
+            .relative_insertion_phases()
+            .map_or(0..0, |(start, end)| {
+                phase_index(start, alpha_x, n)..phase_index(end, alpha_x, n) + 1
             });
         let joined = skill.joined_phases().map(|(from, to)| JoinedSpan {
             samples: phase_index(from, alpha_x, n)..phase_index(to, alpha_x, n),
@@ -489,26 +487,19 @@ impl Teach {
             self.sigma = [sa[0], sa[1], sa[2], sr[0], sr[1], sr[2]];
         }
         // record the samples the phase crossed since the last tick
-        let from = self.last_index.unwrap_or(k);
-        if self.last_index != Some(k) {
-            let (lo, hi) = if from <= k { (from, k) } else { (k, from) };
-            for index in lo..=hi {
-                if self.last_index == Some(index) {
-                    continue;
-                }
-                let sample = CrossedSample {
-                    index: index as u32,
-                    nu: self.nu,
-                    force: self.force,
-                    stiffness: self.sigma,
-                };
-                if self.to_worker.push(ToWorker::Sample(sample)).is_err() {
-                    self.dropped += 1;
-                }
-                self.since_turn += 1;
+        for index in crossed(self.last_index, k) {
+            let sample = CrossedSample {
+                index: index as u32,
+                nu: self.nu,
+                force: self.force,
+                stiffness: self.sigma,
+            };
+            if self.to_worker.push(ToWorker::Sample(sample)).is_err() {
+                self.dropped += 1;
             }
-            self.last_index = Some(k);
+            self.since_turn += 1;
         }
+        self.last_index = Some(k);
         self.record_pose(&actual, reference, k);
         turned
     }
@@ -526,15 +517,7 @@ impl Teach {
         } else {
             k
         };
-        if self.last_pose_index == Some(j) {
-            return;
-        }
-        let from = self.last_pose_index.unwrap_or(j);
-        let (lo, hi) = if from <= j { (from, j) } else { (j, from) };
-        for index in lo..=hi {
-            if self.last_pose_index == Some(index) {
-                continue;
-            }
+        for index in crossed(self.last_pose_index, j) {
             let at = if index == k {
                 *reference
             } else {
@@ -635,6 +618,18 @@ fn sample_positions(poses: &[CoopPose]) -> Vec<[f64; 6]> {
         .iter()
         .map(|c| [c.p_a.x, c.p_a.y, c.p_a.z, c.p_r.x, c.p_r.y, c.p_r.z])
         .collect()
+}
+
+/// The samples a step from sample `last` to `now` crossed (either way), `last` itself not
+/// included; `now` alone when there is no `last`.
+fn crossed(last: Option<usize>, now: usize) -> impl Iterator<Item = usize> {
+    let from = last.unwrap_or(now);
+    let (lo, hi) = if from <= now {
+        (from, now)
+    } else {
+        (now, from)
+    };
+    (lo..=hi).filter(move |&i| Some(i) != last)
 }
 
 /// The nominal sample nearest the robot (over `|p_a| + |p_r|`) within `w` samples of `k`,
