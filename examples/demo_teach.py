@@ -42,6 +42,11 @@ OPERATOR = {"k_ri": 100.0, "k_ci": 4000.0, "yield_weight": 1.0}
 # ~29 deg, enough for the ~20 deg of the LfO skill at the relative insertion; lower k_rot made
 # the direction detection chatter, see the report)
 TEACH: dict = {}
+#: the refinement session: from the relative insertion to the absolute one the phase catches
+#: up with hands the path cannot follow (the parts latched ahead of the phase, the teacher
+#: pushing on along the next motion, docs/teaching.md); a push along the path stays eq. 18's
+REFINE_TEACH = {"catch_up_s": 0.3, "catch_up_window_s": 2.0, "catch_up_across": 0.3,
+                "catch_up_before_absolute_insertion": True}
 # autonomous playback of the refined skill: the paper's target stiffness kappa = 1000 N/m (section
 # V); once the tubes are latched the two hands hold one rigid part, and a stiffer relative task
 # (the 4000 N/m default) fights the weld loop of grasp, grasp and latch
@@ -349,7 +354,8 @@ def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: st
     out.mkdir(parents=True, exist_ok=True)
     truth = write_truth(out)
     b = truth["boundaries"]
-    summary, plant, refined = teach_session(a, out, "teach", lfo, refinement_plan(b), 150.0)
+    summary, plant, refined = teach_session(a, out, "teach", lfo, refinement_plan(b), 150.0,
+                                            teach=REFINE_TEACH)
     turns = turn_times(out / "teach.mcap")
     op = plant["operator"]
     per_insertion = insertion_passes(op["log"], b)

@@ -226,9 +226,19 @@ impl Skill {
     /// The phases `(start, end)` of the plan's first `relative insertion` (`start > end`).
     /// `None` without one.
     pub fn relative_insertion_phases(&self) -> Option<(f64, f64)> {
+        self.segment_phases("relative insertion")
+    }
+
+    /// The phases `(start, end)` of the plan's first `absolute insertion` (`start > end`).
+    /// `None` without one.
+    pub fn absolute_insertion_phases(&self) -> Option<(f64, f64)> {
+        self.segment_phases("absolute insertion")
+    }
+
+    fn segment_phases(&self, label: &str) -> Option<(f64, f64)> {
         self.segments
             .iter()
-            .find(|s| s.label == "relative insertion")
+            .find(|s| s.label == label)
             .map(|s| (s.x_start, s.x_end))
     }
 

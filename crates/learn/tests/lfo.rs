@@ -207,6 +207,16 @@ fn skill_file_round_trips_and_reports_centimetre_insertion_errors() {
         .segments
         .retain(|s| s.label != "relative insertion");
     assert_eq!(no_insertion.joined_phases(), None);
+    // the absolute insertion's phases, by its label
+    assert_eq!(back.segments[3].label, "absolute insertion");
+    assert_eq!(
+        back.absolute_insertion_phases(),
+        Some((back.segments[3].x_start, back.segments[3].x_end))
+    );
+    assert_eq!(
+        no_insertion.absolute_insertion_phases(),
+        back.absolute_insertion_phases()
+    );
     assert_eq!(back.spread.phase.len(), back.spread.p_a.len());
     assert!(back.dmp.reverse().first.first.goal() != back.dmp.forward().first.first.goal());
     let e = evaluate(&back, &set.truth_file(&SynthSettings::default())).unwrap();

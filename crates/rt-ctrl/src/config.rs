@@ -539,6 +539,17 @@ pub struct TeachConfig {
     /// How far along the nominal path from the phase the catch-up looks for the sample
     /// nearest the robot [s of nominal time], 0..=5.
     pub catch_up_window_s: f64,
+    /// The catch-up acts in full while the operator's positional push runs mostly across the
+    /// path, its component along the path direction at most this fraction of it, and fades
+    /// out over the next 0.2 of that fraction, 0..=1 (1: whatever the push; below 1 a push
+    /// along the path, forward or back, is eq. 18's alone, and a push the path cannot follow,
+    /// as after a latch made ahead of the phase, moves the phase to where the robot stands;
+    /// docs/teaching.md, the loop's row "catch-up").
+    pub catch_up_across: f64,
+    /// The catch-up acts only from the start of the skill's relative insertion to the start of
+    /// its absolute insertion, where the parts latch ahead of the phase and are carried joined
+    /// (`false`: along the whole path; docs/teaching.md, the loop's row "catch-up").
+    pub catch_up_before_absolute_insertion: bool,
     /// Inside the skill's relative insertion the robot's pose is recorded at the nominal sample
     /// nearest the robot within this much of the phase's [s of nominal time], 0..=5 (0: at the
     /// phase's own sample, as eq. 19 indexes it; docs/teaching.md, the loop's row "recording").
@@ -578,6 +589,8 @@ impl Default for TeachConfig {
             contact_force: 2.0,
             catch_up_s: 0.0,
             catch_up_window_s: 1.0,
+            catch_up_across: 1.0,
+            catch_up_before_absolute_insertion: false,
             record_window_s: 1.0,
             record_contact: true,
             record_nu: true,
@@ -667,6 +680,7 @@ impl TeachConfig {
                 ("contact_force", self.contact_force, 1e-3, 1e3),
                 ("catch_up_s", self.catch_up_s, 0.0, 10.0),
                 ("catch_up_window_s", self.catch_up_window_s, 0.0, 5.0),
+                ("catch_up_across", self.catch_up_across, 0.0, 1.0),
                 ("record_window_s", self.record_window_s, 0.0, 5.0),
             ],
         )?;

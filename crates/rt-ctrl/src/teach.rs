@@ -11,8 +11,10 @@
 //! (footnote 2). Where the nominal pauses the tangent is the chord to the nearest sample that
 //! moves ([`pbd_learn::refine::tangents`]). With `catch_up_s` set, `nu` also carries the phase
 //! towards the nominal sample nearest the robot (beyond the paper: a robot pushed ahead of its
-//! reference past a corner of the path, where eq. 18's chord has no component along the
-//! motion; docs/teaching.md).
+//! reference past a corner of the path, or parts latched ahead of the phase, where eq. 18's
+//! chord has no component along the motion; `catch_up_across` keeps it to pushes across the
+//! path, `catch_up_before_absolute_insertion` to the relative insertion and what follows it
+//! up to the absolute insertion; docs/teaching.md).
 //!
 //! Each time the phase crosses a nominal sample it records `nu`, the measured
 //! absolute/relative wrench (eq. 21-24 from both wrist F/T readings, payload weight removed)
@@ -154,6 +156,8 @@ pub struct Teach {
     /// The samples of the skill's relative insertion: there a pose is recorded at the sample
     /// nearest the robot, elsewhere at the phase's.
     robot_indexed: std::ops::Range<usize>,
+    /// The nominal samples where the catch-up acts with `catch_up_before_absolute_insertion`.
+    catch_up_span: std::ops::Range<usize>,
     estimators: [StiffnessEstimator; 2],
     sigma: [f64; 6],
     force: [f64; 12],
@@ -188,6 +192,9 @@ pub enum TeachError {
 /// How much nearer [m, over `|p_a| + |p_r|`] another sample must be to the robot than the
 /// phase's own before the phase catches up with it.
 pub const CATCH_UP_MIN_GAIN: f64 = 1e-3;
+
+/// Over how much more of the push's norm the catch-up fades out past `catch_up_across`.
+pub const ACROSS_FADE: f64 = 0.2;
 
 /// Capacity of the loop -> worker ring (samples between two turns at most; 60 s at 100 Hz).
 pub const WORKER_RING: usize = 8192;
@@ -236,6 +243,16 @@ impl Teach {
             .map_or(0..0, |(start, end)| {
                 phase_index(start, alpha_x, n)..phase_index(end, alpha_x, n) + 1
             });
+        // from the relative insertion's start to the absolute insertion's (the end of the
+        // path without one)
+        let catch_up_span = skill
+            .relative_insertion_phases()
+            .map_or(0..0, |(start, _)| {
+                let end = skill
+                    .absolute_insertion_phases()
+                    .map_or(current.dmp.final_phase(), |(x, _)| x);
+                phase_index(start, alpha_x, n)..phase_index(end, alpha_x, n)
+            });
         let joined = skill.joined_phases().map(|(from, to)| JoinedSpan {
             samples: phase_index(from, alpha_x, n)..phase_index(to, alpha_x, n),
             zeta: cfg.zeta_joined,
@@ -283,6 +300,7 @@ impl Teach {
             last_index: None,
             last_pose_index: None,
             robot_indexed,
+            catch_up_span,
             estimators,
             sigma: [0.0; 6],
             force: [0.0; 12],
@@ -432,14 +450,19 @@ impl Teach {
         let w = &data.control.wrench;
         let mut along = 0.0;
         let mut turn = 0.0;
+        let mut push_sq = 0.0;
         for i in 0..3 {
             along -= w[i] * dir[i] + w[6 + i] * dir[3 + i];
             turn -= w[3 + i] * dir[6 + i] + w[9 + i] * dir[9 + i];
+            push_sq += w[i] * w[i] + w[6 + i] * w[6 + i];
         }
         let actual = data.coop.geometry.pose;
         // eq. 18 with a continuous dead band, a bound and a first-order filter, plus the
-        // catch-up with a robot moved along the path ahead of its reference
-        let raw = self.cfg.k1 * along + self.cfg.k2 * turn + self.catch_up(&actual, k);
+        // catch-up with a robot moved along the path ahead of its reference (where the push
+        // runs across the path)
+        let raw = self.cfg.k1 * along
+            + self.cfg.k2 * turn
+            + self.catch_up(&actual, k, along.abs(), push_sq.sqrt());
         let db = self.cfg.dead_band;
         let shaped = (raw.abs() - db)
             .max(0.0)
@@ -538,9 +561,15 @@ impl Teach {
     /// `catch_up_s`: the nominal sample nearest the robot's positions within
     /// `catch_up_window_s` of the phase's sample `k`, when it is nearer by more than
     /// [`CATCH_UP_MIN_GAIN`] (a pause's equal samples, or a robot beside the path, do not
-    /// move the phase). 0 when off.
-    fn catch_up(&self, actual: &CoopPose, k: usize) -> f64 {
-        if self.cfg.catch_up_s <= 0.0 {
+    /// move the phase), weighted by how much the push (`along` its norm `push`) runs across
+    /// the path ([`across_weight`]). 0 when off, or outside `catch_up_span` with
+    /// `catch_up_before_absolute_insertion`.
+    fn catch_up(&self, actual: &CoopPose, k: usize, along: f64, push: f64) -> f64 {
+        let weight = across_weight(along, push, self.cfg.catch_up_across);
+        if self.cfg.catch_up_s <= 0.0
+            || weight == 0.0
+            || (self.cfg.catch_up_before_absolute_insertion && !self.catch_up_span.contains(&k))
+        {
             return 0.0;
         }
         let w = (self.cfg.catch_up_window_s * self.cfg.sample_rate).round() as usize;
@@ -548,7 +577,7 @@ impl Teach {
         if gain < CATCH_UP_MIN_GAIN {
             return 0.0;
         }
-        (best as f64 - k as f64) / (self.cfg.sample_rate * self.cfg.catch_up_s)
+        weight * (best as f64 - k as f64) / (self.cfg.sample_rate * self.cfg.catch_up_s)
     }
 
     /// Asks the worker to write the refined skill to `path` (off the loop). `false` when the
@@ -654,6 +683,22 @@ fn nearest_sample(positions: &[[f64; 6]], actual: &CoopPose, k: usize, w: usize)
         }
     }
     (best, d_k - d_best)
+}
+
+/// How far the catch-up acts for a push of norm `push` whose component along the path is
+/// `along` (both >= 0): 1 while `along <= across push`, fading linearly to 0 at
+/// `(across + ACROSS_FADE) push`, so `nu` does not jump where the push turns; 1 for
+/// `across >= 1`.
+fn across_weight(along: f64, push: f64, across: f64) -> f64 {
+    if across >= 1.0 {
+        return 1.0;
+    }
+    let excess = along - across * push;
+    if excess <= 0.0 {
+        1.0
+    } else {
+        (1.0 - excess / (ACROSS_FADE * push)).max(0.0)
+    }
 }
 
 /// `pose` with its positions replaced by a nominal sample's `[p_a; p_r]`.
@@ -864,6 +909,18 @@ mod tests {
         assert!((at_phase.p_r.x - along * tilt.sin()).abs() < 1e-12);
         // a window of 0 is the phase's own sample (eq. 19 as printed)
         assert_eq!(nearest_sample(&positions, &robot, k, 0), (k, 0.0));
+    }
+
+    #[test]
+    fn the_catch_up_fades_out_as_the_push_turns_along_the_path() {
+        // 1 whatever the push at `across` 1; below it full up to `across`, half way through
+        // the fade, none past it; no push: full
+        assert_eq!(across_weight(10.0, 10.0, 1.0), 1.0);
+        assert_eq!(across_weight(3.0, 10.0, 0.3), 1.0);
+        assert!((across_weight(4.0, 10.0, 0.3) - 0.5).abs() < 1e-12);
+        assert_eq!(across_weight(5.0, 10.0, 0.3), 0.0);
+        assert_eq!(across_weight(9.0, 10.0, 0.3), 0.0);
+        assert_eq!(across_weight(0.0, 0.0, 0.3), 1.0);
     }
 
     /// In a pause (equal samples) the phase's own sample is kept, not the first of the pause.

@@ -43,6 +43,7 @@ fn non_finite_or_out_of_range_settings_are_refused_naming_them() {
         ("[teach]\nzeta_joined = 1.5\n", "teach.zeta_joined"),
         ("[teach]\nzeta_joined = nan\n", "teach.zeta_joined"),
         ("[teach]\nrecord_window_s = 6.0\n", "teach.record_window_s"),
+        ("[teach]\ncatch_up_across = 1.5\n", "teach.catch_up_across"),
         ("[log]\ncapacity = 0\n", "log.capacity"),
         ("[log]\ncapacity = 4611686018427387904\n", "log.capacity"),
     ] {

@@ -278,6 +278,23 @@ fn the_phase_catches_up_with_a_robot_pushed_ahead() {
     assert!(refined.refinement.force.is_none() && refined.refinement.stiffness.is_none());
 }
 
+/// `catch_up_across` below 1: a push along the path is eq. 18's alone (here off), so the
+/// phase the catch-up moved above stays where it is.
+#[test]
+fn a_push_along_the_path_does_not_open_the_catch_up() {
+    let mut session = Session::new(
+        "catch-up-across",
+        "k1 = 0.0\nk2 = 0.0\ncatch_up_s = 0.3\ncatch_up_across = 0.3",
+    );
+    let run = session.drive(&[(0.8, 0.0), (1.5, 12.0), (0.5, 0.0)]);
+    let last = run.refs.last().unwrap();
+    let k = phase_index(last.phase, session.alpha, session.arms.len());
+    assert!(
+        k <= 2,
+        "a push along the path moved the phase to sample {k}"
+    );
+}
+
 /// `record_nu = false`: a pass that moves the phase (the catch-up, eq. 18 off) saves the forces
 /// and the stiffness it met and no `nu(x)` (the skill learned from observation has none).
 #[test]
