@@ -540,11 +540,11 @@ pub struct TeachConfig {
     /// nearest the robot [s of nominal time], 0..=5.
     pub catch_up_window_s: f64,
     /// The catch-up acts in full while the operator's positional push runs mostly across the
-    /// path, its component along the path direction at most this fraction of it, and fades
-    /// out over the next 0.2 of that fraction, 0..=1 (1: whatever the push; below 1 a push
-    /// along the path, forward or back, is eq. 18's alone, and a push the path cannot follow,
-    /// as after a latch made ahead of the phase, moves the phase to where the robot stands;
-    /// docs/teaching.md, the loop's row "catch-up").
+    /// path, its component along the path direction at most this fraction of its norm, and
+    /// fades out linearly as that component grows by another 0.2 of the norm, 0..=1 (1:
+    /// whatever the push; below 1 a push along the path, forward or back, is eq. 18's alone,
+    /// and a push the path cannot follow, as after a latch made ahead of the phase, moves the
+    /// phase to where the robot stands; docs/teaching.md, the loop's row "catch-up").
     pub catch_up_across: f64,
     /// The catch-up acts only from the start of the skill's relative insertion to the start of
     /// its absolute insertion, where the parts latch ahead of the phase and are carried joined
