@@ -279,7 +279,7 @@ fn the_phase_catches_up_with_a_robot_pushed_ahead() {
 }
 
 /// `catch_up_across` below 1: a push along the path is eq. 18's alone (here off), so the
-/// phase the catch-up moved above stays where it is.
+/// phase stays, where with the default (the test above) the catch-up takes it to the hands.
 #[test]
 fn a_push_along_the_path_does_not_open_the_catch_up() {
     let mut session = Session::new(
