@@ -241,6 +241,8 @@ def main(argv=None) -> int:
     ap.add_argument("--fixture-only", action="store_true")
     ap.add_argument("--paced-runs", type=int, default=5, choices=range(1, 51), metavar="1..50",
                     help="paced teach sessions for the overrun count (default 5)")
+    ap.add_argument("--catch-up-after-latch", action="store_true",
+                    help="the refinement session with demo_teach.CATCH_UP_AFTER_LATCH (docs/teaching.md)")
     a = ap.parse_args(argv)
     out = pathlib.Path(a.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
@@ -272,6 +274,8 @@ def main(argv=None) -> int:
     results = []
     if not a.fixture_only:
         teach = load("demo_teach")
+        if a.catch_up_after_latch:
+            teach.REFINE_TEACH = teach.CATCH_UP_AFTER_LATCH
         for seed in a.seeds:
             d = out / f"seed_{seed}"
             d.mkdir(exist_ok=True)

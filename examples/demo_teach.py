@@ -42,11 +42,14 @@ OPERATOR = {"k_ri": 100.0, "k_ci": 4000.0, "yield_weight": 1.0}
 # ~29 deg, enough for the ~20 deg of the LfO skill at the relative insertion; lower k_rot made
 # the direction detection chatter, see the report)
 TEACH: dict = {}
-#: the refinement session: from the relative insertion to the absolute one the phase catches
-#: up with hands the path cannot follow (the parts latched ahead of the phase, the teacher
-#: pushing on along the next motion, docs/teaching.md); a push along the path stays eq. 18's
-REFINE_TEACH = {"catch_up_s": 0.3, "catch_up_window_s": 2.0, "catch_up_across": 0.3,
-                "catch_up_before_absolute_insertion": True}
+#: the refinement session's own settings: none. `CATCH_UP_AFTER_LATCH` lets the phase catch up
+#: with hands the path cannot follow after a latch made ahead of it (bench/refinement.py
+#: 1.94 -> 1.38 mm), but on the embedded demonstrations' skill the sweeps after it then stall
+#: and its playback to the end of the relative insertion turned marginal (docs/teaching.md,
+#: the catch-up after the latch), so it is opt-in
+CATCH_UP_AFTER_LATCH = {"catch_up_s": 0.3, "catch_up_window_s": 2.0, "catch_up_across": 0.3,
+                        "catch_up_before_absolute_insertion": True}
+REFINE_TEACH: dict = {}
 # autonomous playback of the refined skill: the paper's target stiffness kappa = 1000 N/m (section
 # V); once the tubes are latched the two hands hold one rigid part, and a stiffer relative task
 # (the 4000 N/m default) fights the weld loop of grasp, grasp and latch
