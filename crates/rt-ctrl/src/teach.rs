@@ -156,7 +156,8 @@ pub struct Teach {
     /// The samples of the skill's relative insertion: there a pose is recorded at the sample
     /// nearest the robot, elsewhere at the phase's.
     robot_indexed: std::ops::Range<usize>,
-    /// The nominal samples where the catch-up acts with `catch_up_before_absolute_insertion`.
+    /// The nominal samples where the catch-up acts (all without
+    /// `catch_up_before_absolute_insertion`).
     catch_up_span: std::ops::Range<usize>,
     estimators: [StiffnessEstimator; 2],
     sigma: [f64; 6],
@@ -243,16 +244,20 @@ impl Teach {
             .map_or(0..0, |(start, end)| {
                 phase_index(start, alpha_x, n)..phase_index(end, alpha_x, n) + 1
             });
-        // from the relative insertion's start to the absolute insertion's (the end of the
-        // path without one)
-        let catch_up_span = skill
-            .relative_insertion_phases()
-            .map_or(0..0, |(start, _)| {
-                let end = skill
-                    .absolute_insertion_phases()
-                    .map_or(current.dmp.final_phase(), |(x, _)| x);
-                phase_index(start, alpha_x, n)..phase_index(end, alpha_x, n)
-            });
+        // the whole path, or with `catch_up_before_absolute_insertion` from the relative
+        // insertion's start to the absolute insertion's (the end of the path without one)
+        let catch_up_span = if cfg.catch_up_before_absolute_insertion {
+            skill
+                .relative_insertion_phases()
+                .map_or(0..0, |(start, _)| {
+                    let end = skill
+                        .absolute_insertion_phases()
+                        .map_or(current.dmp.final_phase(), |(x, _)| x);
+                    phase_index(start, alpha_x, n)..phase_index(end, alpha_x, n)
+                })
+        } else {
+            0..n
+        };
         let joined = skill.joined_phases().map(|(from, to)| JoinedSpan {
             samples: phase_index(from, alpha_x, n)..phase_index(to, alpha_x, n),
             zeta: cfg.zeta_joined,
@@ -562,14 +567,13 @@ impl Teach {
     /// `catch_up_window_s` of the phase's sample `k`, when it is nearer by more than
     /// [`CATCH_UP_MIN_GAIN`] (a pause's equal samples, or a robot beside the path, do not
     /// move the phase), weighted by how much the push (`along` its norm `push`) runs across
-    /// the path ([`across_weight`]). 0 when off, or outside `catch_up_span` with
-    /// `catch_up_before_absolute_insertion`.
+    /// the path ([`across_weight`]). 0 when off, or outside `catch_up_span`.
     fn catch_up(&self, actual: &CoopPose, k: usize, along: f64, push: f64) -> f64 {
+        if self.cfg.catch_up_s <= 0.0 || !self.catch_up_span.contains(&k) {
+            return 0.0;
+        }
         let weight = across_weight(along, push, self.cfg.catch_up_across);
-        if self.cfg.catch_up_s <= 0.0
-            || weight == 0.0
-            || (self.cfg.catch_up_before_absolute_insertion && !self.catch_up_span.contains(&k))
-        {
+        if weight == 0.0 {
             return 0.0;
         }
         let w = (self.cfg.catch_up_window_s * self.cfg.sample_rate).round() as usize;
