@@ -38,8 +38,9 @@ sys.path.insert(0, str(ROOT / "examples"))
 from pbd_sim import trials  # noqa: E402
 
 
-def skills(binary: str, folder: pathlib.Path) -> dict[str, str]:
-    """The LfO skill of the embedded demonstrations and its refinement (made once, reused)."""
+def skills(binary: str, folder: pathlib.Path, catch_up_after_latch: bool = False) -> dict[str, str]:
+    """The LfO skill of the embedded demonstrations and its refinement (made once, reused;
+    ``catch_up_after_latch``: the refinement session with ``demo_teach.CATCH_UP_AFTER_LATCH``)."""
     folder.mkdir(parents=True, exist_ok=True)
     lfo, refined = folder / "skill.json", folder / "refined_skill.json"
     if not lfo.exists():
@@ -48,6 +49,8 @@ def skills(binary: str, folder: pathlib.Path) -> dict[str, str]:
     if not refined.exists():
         import demo_teach
 
+        if catch_up_after_latch:
+            demo_teach.REFINE_TEACH = demo_teach.CATCH_UP_AFTER_LATCH
         demo_teach.run_refinement(binary, lfo, folder, f"pbd/bench-trials-{id(folder)}", report=lambda *_: None)
     return {"lfo": str(lfo), "refined": str(refined)}
 
@@ -66,6 +69,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(ROOT / "out"))
     ap.add_argument("--play", type=json.loads, default={},
                     help="[play] settings as JSON, added to every variant's (e.g. '{\"floor\": 200}')")
+    ap.add_argument("--catch-up-after-latch", action="store_true",
+                    help="refine with demo_teach.CATCH_UP_AFTER_LATCH (docs/teaching.md; a fresh --skill-dir)")
     a = ap.parse_args(argv)
     if not isinstance(a.play, dict):
         ap.error("--play must be a JSON object")
@@ -77,7 +82,7 @@ def main(argv=None) -> int:
         ap.error("--trials must be in 1..10000 and --first-seed >= 0")
     for v in variants:
         trials.VARIANTS[v] = dataclasses.replace(trials.VARIANTS[v], play={**trials.VARIANTS[v].play, **a.play})
-    sk = skills(a.binary, pathlib.Path(a.skill_dir))
+    sk = skills(a.binary, pathlib.Path(a.skill_dir), a.catch_up_after_latch)
     seeds = range(a.first_seed, a.first_seed + a.trials)
     job_list = trials.jobs(variants, seeds)
     t0 = time.monotonic()
