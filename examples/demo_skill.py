@@ -22,7 +22,6 @@ import os
 import pathlib
 import subprocess
 import sys
-import time
 
 import numpy as np
 
@@ -44,11 +43,6 @@ def start_pose(model: dmp.BimanualDmp):
     return dualarm.arms_from_absolute_relative(pa[0], qa[0], pr[0], qr[0])
 
 
-def ctl(binary: str, prefix: str, *request: str) -> dict:
-    out = subprocess.run([binary, "ctl", "--prefix", prefix, *request], capture_output=True, text=True, timeout=20)
-    return json.loads(out.stdout) if out.returncode == 0 and out.stdout.startswith("{") else {}
-
-
 def play(a, skill_path: pathlib.Path, skill: dict, model, out: pathlib.Path, tag: str, play_time: float,
          gains: dict | None = None):
     """Runs pbd-ctrl with the plant for the move to the start pose plus `play_time` seconds of
@@ -64,6 +58,7 @@ def play(a, skill_path: pathlib.Path, skill: dict, model, out: pathlib.Path, tag
     scenario = out / f"skill_{tag}_scenario.toml"
     scenario.write_text("\n".join([
         'mode = "script"',
+        'after_script = "dmp"',  # the skill starts on the tick the script ends, in every run
         "[plant]",
         f"duration = {duration:.4f}",
         f'args = ["--json", "{plant_json}"]',
@@ -86,24 +81,19 @@ def play(a, skill_path: pathlib.Path, skill: dict, model, out: pathlib.Path, tag
         f"right_quat = {fmt(q2)}",
         f"posture = {fmt(posture)}",
         "gripper = [1, 1]",
+        "[[script]]",
+        'name = "settle"',
+        "duration = 0.5",
     ]) + "\n")
     run = subprocess.Popen([a.binary, "run", "--config", str(scenario)], cwd=ROOT,
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    switched = False
-    deadline = time.monotonic() + 300
-    while run.poll() is None and time.monotonic() < deadline:
-        status = ctl(a.binary, prefix, "status")
-        if status.get("script_done") and status.get("sim_time", 0) >= a.move_time + 0.5:
-            switched = bool(ctl(a.binary, prefix, "mode", "dmp").get("ok"))
-            break
-        time.sleep(0.05)
     try:
-        stdout, _ = run.communicate(timeout=max(1.0, deadline - time.monotonic()))
+        stdout, _ = run.communicate(timeout=300)
     except subprocess.TimeoutExpired:
         run.kill()
         stdout, _ = run.communicate()
     summary = next((json.loads(x)["pbd_ctrl"] for x in stdout.splitlines() if x.startswith('{"pbd_ctrl"')), None)
-    if not switched or summary is None or not plant_json.exists():
+    if summary is None or not plant_json.exists():
         raise RuntimeError(stdout)
     return summary, json.loads(plant_json.read_text())
 

@@ -3,6 +3,7 @@
 //!
 //! ```toml
 //! mode = "hold"                 # hold | joint | cartesian | script | dmp | teach | play | zero
+//! after_script = "dmp"          # optional: the mode entered at the tick the script ends
 //! urdf = "models/bimanual_6dof.urdf"   # the robot (default: the embedded bimanual_lwr4)
 //! tool_frames = ["l_tool0", "r_tool0"] # its TCP frames (default: left_tcp, right_tcp)
 //! [plant]                       # the plant process pbd-ctrl spawns and supervises
@@ -865,6 +866,10 @@ impl PlayConfig {
 pub struct Config {
     /// Initial control mode.
     pub mode: Mode,
+    /// The mode the controller enters by itself at the tick the script ends (none: the script's
+    /// last target is held). Unlike a `ctl ... mode` sent when `status` reports the script
+    /// done, the switch falls on the same tick in every run.
+    pub after_script: Option<Mode>,
     /// Initial gripper commands (default: keep what the plant reports).
     pub gripper: Option<[u64; 2]>,
     /// The plant process.
@@ -1141,32 +1146,45 @@ impl Config {
             });
         }
         self.teach.validate()?;
-        if self.mode == Mode::Teach && self.teach.skill.is_empty() {
-            return Err(ConfigError::Invalid {
-                what: "teach.skill".into(),
-                reason: "mode \"teach\" needs [teach] skill = \"skill.json\"".into(),
-            });
-        }
         self.play.validate()?;
-        if self.mode == Mode::Play && self.play.skill.is_empty() {
-            return Err(ConfigError::Invalid {
-                what: "play.skill".into(),
-                reason: "mode \"play\" needs [play] skill = \"skill.json\"".into(),
-            });
-        }
-        if self.mode == Mode::Dmp && self.dmp.path.is_empty() {
-            return Err(ConfigError::Invalid {
-                what: "dmp.path".into(),
-                reason: "mode \"dmp\" needs [dmp] path = \"skill.json\"".into(),
-            });
-        }
-        if self.mode == Mode::Script && self.script.is_empty() {
-            return Err(ConfigError::Invalid {
-                what: "script".into(),
-                reason: "mode \"script\" needs at least one [[script]] segment".into(),
-            });
+        self.needs(self.mode, "mode")?;
+        if let Some(m) = self.after_script {
+            if m == Mode::Script {
+                return Err(ConfigError::Invalid {
+                    what: "after_script".into(),
+                    reason: "the script cannot follow itself".into(),
+                });
+            }
+            self.needs(m, "after_script")?;
         }
         Ok(())
+    }
+
+    /// What mode `m` (given as `key`) needs: a skill for teach, play and dmp, a script for
+    /// script.
+    fn needs(&self, m: Mode, key: &str) -> Result<(), ConfigError> {
+        let missing = match m {
+            Mode::Teach if self.teach.skill.is_empty() => {
+                Some(("teach.skill", "[teach] skill = \"skill.json\""))
+            }
+            Mode::Play if self.play.skill.is_empty() => {
+                Some(("play.skill", "[play] skill = \"skill.json\""))
+            }
+            Mode::Dmp if self.dmp.path.is_empty() => {
+                Some(("dmp.path", "[dmp] path = \"skill.json\""))
+            }
+            Mode::Script if self.script.is_empty() => {
+                Some(("script", "at least one [[script]] segment"))
+            }
+            _ => None,
+        };
+        match missing {
+            Some((what, needed)) => Err(ConfigError::Invalid {
+                what: what.into(),
+                reason: format!("{key} \"{}\" needs {needed}", m.name()),
+            }),
+            None => Ok(()),
+        }
     }
 }
 

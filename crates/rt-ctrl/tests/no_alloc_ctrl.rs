@@ -43,22 +43,8 @@ payload_mass = [0.27, 0.0]
 fn controller_tick_and_loop_pieces_do_not_allocate() {
     let dir = std::env::temp_dir().join(format!("pbd-noalloc-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    // a BimanualDmp for mode "dmp": the start pose moving 1 cm in 50 ms
-    let n = 101;
-    let times: Vec<f64> = (0..n).map(|i| i as f64 * 5e-4).collect();
-    let qa = pbd_quat::Quat::normalize(0.0, 0.6, 0.8, 0.0).unwrap();
-    let samples: Vec<_> = times
-        .iter()
-        .map(|t| {
-            (
-                (vec![0.45, -0.025, 0.95], qa),
-                (vec![0.0, 0.33 - 0.2 * t, 0.0], pbd_quat::Quat::IDENTITY),
-            )
-        })
-        .collect();
-    let dmp = pbd_dmp::BimanualDmp::fit(pbd_dmp::DmpSettings::default(), &times, &samples).unwrap();
     let dmp_path = dir.join("skill.json");
-    std::fs::write(&dmp_path, dmp.to_json()).unwrap();
+    common::write_small_dmp(&dmp_path);
     let text = format!(
         "{SCRIPT}\n[dmp]\npath = {:?}\n",
         dmp_path.display().to_string()

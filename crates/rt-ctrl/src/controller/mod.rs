@@ -283,6 +283,8 @@ pub struct Controller {
     robot: Robot,
     players: Players,
     mode: Mode,
+    /// The mode entered at the tick the script ends (`Config::after_script`).
+    after_script: Option<Mode>,
     safe_hold: bool,
     /// A command fault latched the safe hold (cleared by [`Controller::set_mode`]).
     command_fault: bool,
@@ -465,6 +467,7 @@ impl Controller {
                 play,
             },
             mode: cfg.mode,
+            after_script: cfg.after_script,
             safe_hold: false,
             command_fault: false,
             recover_ticks: cfg.watchdog.recover_ticks,
@@ -790,5 +793,11 @@ impl Controller {
         reference.tcp_left = pl.p.into();
         reference.tcp_right = pr.p.into();
         self.mode_ticks += 1;
+        // the next mode enters on the tick after the script's end, the same tick in every run
+        if let Some(next) = self.after_script {
+            if self.mode == Mode::Script && !self.safe_hold && self.players.script.progress().2 {
+                self.set_mode(next, events);
+            }
+        }
     }
 }

@@ -23,6 +23,24 @@ pub fn repo(path: &str) -> std::path::PathBuf {
         .join(path)
 }
 
+/// Writes a `BimanualDmp` JSON for mode "dmp" to `path`: the start pose of the embedded robot's
+/// tasks, the relative one moving 1 cm in 50 ms.
+pub fn write_small_dmp(path: &std::path::Path) {
+    let times: Vec<f64> = (0..101).map(|i| i as f64 * 5e-4).collect();
+    let qa = pbd_quat::Quat::normalize(0.0, 0.6, 0.8, 0.0).unwrap();
+    let samples: Vec<_> = times
+        .iter()
+        .map(|t| {
+            (
+                (vec![0.45, -0.025, 0.95], qa),
+                (vec![0.0, 0.33 - 0.2 * t, 0.0], pbd_quat::Quat::IDENTITY),
+            )
+        })
+        .collect();
+    let dmp = pbd_dmp::BimanualDmp::fit(pbd_dmp::DmpSettings::default(), &times, &samples).unwrap();
+    std::fs::write(path, dmp.to_json()).unwrap();
+}
+
 /// The robot (the controller's own model, with the plant's armature) integrated by
 /// semi-implicit Euler, pushed at both TCPs by pure forces `f_push` (left, right; world, env on
 /// robot), as an operator pushing the wrists.
