@@ -45,7 +45,7 @@ TEACH: dict = {}
 #: the refinement session's own settings: none. `CATCH_UP_AFTER_LATCH` lets the phase catch up
 #: with hands the path cannot follow after a latch made ahead of it (bench/refinement.py
 #: 1.94 -> 1.38 mm), but on the embedded demonstrations' skill the sweeps after it then stall
-#: and its playback to the end of the relative insertion turned marginal (docs/teaching.md,
+#: in a transport bent where the teacher pushed the robot ahead of the phase (docs/teaching.md,
 #: the catch-up after the latch), so it is opt-in
 CATCH_UP_AFTER_LATCH = {"catch_up_s": 0.3, "catch_up_window_s": 2.0, "catch_up_across": 0.3,
                         "catch_up_before_absolute_insertion": True}
