@@ -49,9 +49,8 @@ def skills(binary: str, folder: pathlib.Path, catch_up_after_latch: bool = False
     if not refined.exists():
         import demo_teach
 
-        if catch_up_after_latch:
-            demo_teach.REFINE_TEACH = demo_teach.CATCH_UP_AFTER_LATCH
-        demo_teach.run_refinement(binary, lfo, folder, f"pbd/bench-trials-{id(folder)}", report=lambda *_: None)
+        demo_teach.run_refinement(binary, lfo, folder, f"pbd/bench-trials-{id(folder)}", report=lambda *_: None,
+                                  refine_teach=demo_teach.CATCH_UP_AFTER_LATCH if catch_up_after_latch else None)
     return {"lfo": str(lfo), "refined": str(refined)}
 
 

@@ -274,8 +274,6 @@ def main(argv=None) -> int:
     results = []
     if not a.fixture_only:
         teach = load("demo_teach")
-        if a.catch_up_after_latch:
-            teach.REFINE_TEACH = teach.CATCH_UP_AFTER_LATCH
         for seed in a.seeds:
             d = out / f"seed_{seed}"
             d.mkdir(exist_ok=True)
@@ -283,7 +281,8 @@ def main(argv=None) -> int:
             lfo = d / "skill.json"
             learn.learn(demos.demos).save(str(lfo))
             try:
-                r = teach.run_refinement(a.binary, lfo, d, f"{a.prefix}-{seed}", report=lambda _: None)
+                r = teach.run_refinement(a.binary, lfo, d, f"{a.prefix}-{seed}", report=lambda _: None,
+                                         refine_teach=teach.CATCH_UP_AFTER_LATCH if a.catch_up_after_latch else None)
                 ie = r["insertion_errors"]
                 # position errors [mm] at each insertion point: [LfO, refined]
                 r["path_error_mm"] = {n: [round(ie["lfo"][n][0], 2), round(ie["refined"][n][0], 2)] for n in ie["refined"]}

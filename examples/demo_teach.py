@@ -42,14 +42,14 @@ OPERATOR = {"k_ri": 100.0, "k_ci": 4000.0, "yield_weight": 1.0}
 # ~29 deg, enough for the ~20 deg of the LfO skill at the relative insertion; lower k_rot made
 # the direction detection chatter, see the report)
 TEACH: dict = {}
-#: the refinement session's own settings: none. `CATCH_UP_AFTER_LATCH` lets the phase catch up
-#: with hands the path cannot follow after a latch made ahead of it (bench/refinement.py
-#: 1.94 -> 1.38 mm), but on the embedded demonstrations' skill the sweeps after it then stall
-#: in a transport bent where the teacher pushed the robot ahead of the phase (docs/teaching.md,
-#: the catch-up after the latch), so it is opt-in
+#: `run_refinement(..., refine_teach=CATCH_UP_AFTER_LATCH)`: the teaching session's own settings
+#: (none by default). They let the phase catch up with hands the path cannot follow after a
+#: latch made ahead of it (bench/refinement.py 1.94 -> 1.38 mm), but on the embedded
+#: demonstrations' skill the sweeps after it then stall in a transport bent where the teacher
+#: pushed the robot ahead of the phase (docs/teaching.md, the catch-up after the latch), so it
+#: is opt-in
 CATCH_UP_AFTER_LATCH = {"catch_up_s": 0.3, "catch_up_window_s": 2.0, "catch_up_across": 0.3,
                         "catch_up_before_absolute_insertion": True}
-REFINE_TEACH: dict = {}
 # autonomous playback of the refined skill: the paper's target stiffness kappa = 1000 N/m (section
 # V); once the tubes are latched the two hands hold one rigid part, and a stiffer relative task
 # (the 4000 N/m default) fights the weld loop of grasp, grasp and latch
@@ -348,9 +348,10 @@ def figures(out: pathlib.Path, teach_mcap: pathlib.Path, speed_mcap: pathlib.Pat
 
 
 def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: str, speed_pass: bool = True,
-                   report=print) -> dict:
+                   report=print, refine_teach: dict | None = None) -> dict:
     """The whole refinement of `lfo` (a skill file) with the simulated teacher: the teaching
-    session, the speed pass, the autonomous playback of the refined skill. Returns the
+    session, the speed pass, the autonomous playback of the refined skill (`refine_teach`:
+    `[teach]` settings of the teaching session alone, e.g. `CATCH_UP_AFTER_LATCH`). Returns the
     figures (passes, cycles, simulated teaching time, success, path error at both insertion
     points, re-encode times, files)."""
     a = Args(binary, prefix)
@@ -358,7 +359,7 @@ def run_refinement(binary: str, lfo: pathlib.Path, out: pathlib.Path, prefix: st
     truth = write_truth(out)
     b = truth["boundaries"]
     summary, plant, refined = teach_session(a, out, "teach", lfo, refinement_plan(b), 150.0,
-                                            teach=REFINE_TEACH)
+                                            teach=refine_teach or {})
     turns = turn_times(out / "teach.mcap")
     op = plant["operator"]
     per_insertion = insertion_passes(op["log"], b)
