@@ -23,9 +23,10 @@
 //! The actual absolute/relative pose is recorded for the sample the robot stands at, with the
 //! positional deflection along each task's part of `t` there removed (a push along the path
 //! moves the phase, eq. 18; only the push across it deforms the path; orientations are kept
-//! whole, a learned rotation may be the error being corrected): inside the skill's relative
-//! insertion the sample nearest the robot (the phase runs behind a pushed robot, by 4 cm in
-//! the bore), elsewhere the phase's own. At
+//! whole, a learned rotation may be the error being corrected; from the relative insertion's
+//! end to the path's end, where the latch holds the parts, the relative deviation is kept
+//! whole too): inside the skill's relative insertion the sample nearest the robot (the phase
+//! runs behind a pushed robot, by 4 cm in the bore), elsewhere the phase's own. At
 //! every change of direction the stretch recorded since the previous change (at least
 //! `min_turn_samples` of them: a shorter flicker of the push is no pass) is blended into the
 //! nominal (eq. 19-20, per arm, `zeta`; where the stretch ends inside the path its end
@@ -159,6 +160,10 @@ pub struct Teach {
     /// The nominal samples where the catch-up acts (all without
     /// `catch_up_before_absolute_insertion`).
     catch_up_span: std::ops::Range<usize>,
+    /// The nominal samples from the relative insertion's end to the path's end: once latched
+    /// the parts stay joined (teach mode keeps the grippers closed, past the release too), so
+    /// a recorded relative deviation is the parts' own pose and is kept whole.
+    joined_samples: std::ops::Range<usize>,
     estimators: [StiffnessEstimator; 2],
     sigma: [f64; 6],
     force: [f64; 12],
@@ -258,6 +263,9 @@ impl Teach {
         } else {
             0..n
         };
+        let joined_samples = skill
+            .joined_phases()
+            .map_or(0..0, |(from, _)| phase_index(from, alpha_x, n)..n);
         let joined = skill.joined_phases().map(|(from, to)| JoinedSpan {
             samples: phase_index(from, alpha_x, n)..phase_index(to, alpha_x, n),
             zeta: cfg.zeta_joined,
@@ -306,6 +314,7 @@ impl Teach {
             last_pose_index: None,
             robot_indexed,
             catch_up_span,
+            joined_samples,
             estimators,
             sigma: [0.0; 6],
             force: [0.0; 12],
@@ -553,7 +562,12 @@ impl Teach {
             };
             let sample = ToWorker::Pose {
                 index: index as u32,
-                pose: without_along_path(actual, &at, &self.current.tangents[index]),
+                pose: without_along_path(
+                    actual,
+                    &at,
+                    &self.current.tangents[index],
+                    self.joined_samples.contains(&index),
+                ),
             };
             if self.to_worker.push(sample).is_err() {
                 self.dropped += 1;
@@ -719,8 +733,15 @@ fn at_sample(s: &[f64; 6], pose: &CoopPose) -> CoopPose {
 /// relative one along the relative part (a push along the path moves the phase, eq. 18; it
 /// must not stretch the path). A task that does not move at this point keeps its whole
 /// deviation, and so do the orientations: a learned rotation can be the very error the
-/// operator corrects, so a correction along the rotation axis is kept.
-fn without_along_path(actual: &CoopPose, reference: &CoopPose, dir: &[f64; 12]) -> CoopPose {
+/// operator corrects, so a correction along the rotation axis is kept. Where the parts are
+/// `joined` the relative deviation is kept whole: the latch holds it, so it is the parts' own
+/// pose, not a lag along the path (docs/teaching.md, the latched relative pose).
+fn without_along_path(
+    actual: &CoopPose,
+    reference: &CoopPose,
+    dir: &[f64; 12],
+    joined: bool,
+) -> CoopPose {
     let remove = |d: Vector3<f64>, t: Vector3<f64>| {
         let n = t.norm();
         if n > 0.2 {
@@ -734,7 +755,11 @@ fn without_along_path(actual: &CoopPose, reference: &CoopPose, dir: &[f64; 12]) 
     let t_r = Vector3::new(dir[3], dir[4], dir[5]);
     CoopPose {
         p_a: reference.p_a + remove(actual.p_a - reference.p_a, t_a),
-        p_r: reference.p_r + remove(actual.p_r - reference.p_r, t_r),
+        p_r: if joined {
+            actual.p_r
+        } else {
+            reference.p_r + remove(actual.p_r - reference.p_r, t_r)
+        },
         ..*actual
     }
 }
@@ -903,16 +928,49 @@ mod tests {
             (gain - expected).abs() < 1e-12,
             "nearer by {gain} m, not {expected}"
         );
-        let at_robot = without_along_path(&robot, &at_sample(&positions[j], &robot), &tangents[j]);
+        let at_robot = without_along_path(
+            &robot,
+            &at_sample(&positions[j], &robot),
+            &tangents[j],
+            false,
+        );
         assert!((at_robot.p_r.x - along * tilt.sin()).abs() < 1e-12);
         assert!((at_robot.p_r.y - positions[j][4]).abs() < 1e-12);
         // at the phase: the robot's lateral offset lands 40 mm earlier on the path, where the
         // bore is only `10 mm tan 6 deg` off
-        let at_phase = without_along_path(&robot, &at_sample(&positions[k], &robot), &tangents[k]);
+        let at_phase = without_along_path(
+            &robot,
+            &at_sample(&positions[k], &robot),
+            &tangents[k],
+            false,
+        );
         assert!((at_phase.p_r.y - positions[k][4]).abs() < 1e-12);
         assert!((at_phase.p_r.x - along * tilt.sin()).abs() < 1e-12);
         // a window of 0 is the phase's own sample (eq. 19 as printed)
         assert_eq!(nearest_sample(&positions, &robot, k, 0), (k, 0.0));
+    }
+
+    /// Where the parts are joined the relative deviation is the parts' own pose (the latch
+    /// holds it): none of it is removed, whichever way the path's relative part runs there
+    /// (past the release it is the hands parting, which the closed grippers of a teach session
+    /// never do). The absolute deviation loses its part along the path either way.
+    #[test]
+    fn a_joined_relative_deviation_is_kept_whole() {
+        let mut dir = [0.0; 12];
+        dir[2] = -0.6; // the absolute task goes down
+        dir[4] = 0.8; // the relative one parts along y
+        let reference = pose(Vector3::new(0.0, 0.20, 0.0));
+        let robot = CoopPose {
+            p_a: Vector3::new(0.503, 0.0, 0.990),
+            ..pose(Vector3::new(0.002, 0.215, 0.001))
+        };
+        let joined = without_along_path(&robot, &reference, &dir, true);
+        assert_eq!(joined.p_r, robot.p_r);
+        let apart = without_along_path(&robot, &reference, &dir, false);
+        assert!((apart.p_r - Vector3::new(0.002, 0.20, 0.001)).norm() < 1e-12);
+        for recorded in [joined, apart] {
+            assert!((recorded.p_a - Vector3::new(0.503, 0.0, 1.0)).norm() < 1e-12);
+        }
     }
 
     #[test]
