@@ -25,7 +25,7 @@ use super::dmp::{
     dmp_state_reference, give_gripper_events, gripper_steps, nominal_time, posture_path,
     GripperStep, PosturePath,
 };
-use super::robot::{DampingSchedule, OwnLaw, Robot};
+use super::robot::{DampingSchedule, OwnLaw, Robot, PLAY_VELOCITY_BRAKE};
 use super::simple::Joint;
 use super::{Events, Player};
 use crate::config::{PlayConfig, NU_SCALE_MAX};
@@ -477,6 +477,7 @@ impl Play {
             gains: &mut self.gains,
             damping: &mut self.damping,
             k_posture: self.cfg.k_posture,
+            velocity_brake: PLAY_VELOCITY_BRAKE,
         };
         let ok = robot.impedance(st, &self.target, Some(law), forces, reference);
         reference.f_measured.copy_from_slice(f_e.as_slice());

@@ -56,10 +56,21 @@ pub struct OwnLaw<'a> {
     pub gains: &'a mut ControlGains,
     pub damping: &'a mut DampingSchedule,
     pub k_posture: f64,
+    /// The velocity brake's share ([`VELOCITY_BRAKE`], or [`PLAY_VELOCITY_BRAKE`]).
+    pub velocity_brake: f64,
 }
 
-/// Share of a joint's speed beyond its guard that the velocity brake takes out per tick.
-const VELOCITY_BRAKE: f64 = 0.3;
+/// Share of a joint's speed beyond its guard that the velocity brake takes out per tick (for
+/// a joint on its own: one coupled to others, `H_ii (H^-1)_ii` up to 9 on the LWR's joints 1
+/// and 3, is braked harder, which the one-sided brake turns into a drop below its guard, never
+/// into a swing).
+pub const VELOCITY_BRAKE: f64 = 0.3;
+
+/// The velocity brake's share in play mode, where a joint past its speed limit fails the
+/// trial: at [`VELOCITY_BRAKE`] the refined skill's wrist reached 1.02 times its limit at the
+/// end of the transport on 4 of 100 trials (docs/playback.md). Teaching keeps the gentler
+/// brake its sessions were measured with.
+pub const PLAY_VELOCITY_BRAKE: f64 = 0.9;
 
 /// The robot as the players see it. Nothing here allocates after [`Robot::new`].
 pub struct Robot {
@@ -253,13 +264,13 @@ impl Robot {
     }
 
     /// The velocity brake: a joint faster than its guard gets the damping torque
-    /// `-VELOCITY_BRAKE H_ii / dt (|qdot| - guard) sign(qdot)`, which takes that share of the
+    /// `-share H_ii / dt (|qdot| - guard) sign(qdot)`, which takes that share of the
     /// excess out per tick (a task the arm can only follow by outrunning a joint's limit, such
     /// as a wrist turning through its alignment, then lags instead; see docs/playback.md).
     /// Moving towards a position limit, the guard is at most the distance to that limit over
     /// `limit_brake_s`: the joint slows down as it nears the limit and stops at it, whatever
     /// the task asks (the task lags instead).
-    fn brake_velocity(&mut self, st: &PlantState) {
+    fn brake_velocity(&mut self, st: &PlantState, share: f64) {
         let mut braked = false;
         for i in 0..self.n {
             let mut guard = self.velocity_guard[i];
@@ -274,7 +285,7 @@ impl Robot {
             let excess = st.qdot[i].abs() - guard;
             if excess > 0.0 {
                 let c = self.perm[i];
-                let gain = VELOCITY_BRAKE * self.data.mass_matrix[(c, c)] / self.dt;
+                let gain = share * self.data.mass_matrix[(c, c)] / self.dt;
                 self.tau[i] -= gain * excess * st.qdot[i].signum();
                 braked = true;
             }
@@ -306,9 +317,14 @@ impl Robot {
         forces: Option<(&Vector12, &Vector12)>,
         reference: &mut ReferenceSample,
     ) -> bool {
-        let (gains, schedule, k_posture) = match law {
-            Some(l) => (l.gains, l.damping, l.k_posture),
-            None => (&mut self.gains, &mut self.damping, self.k_posture),
+        let (gains, schedule, k_posture, brake) = match law {
+            Some(l) => (l.gains, l.damping, l.k_posture, l.velocity_brake),
+            None => (
+                &mut self.gains,
+                &mut self.damping,
+                self.k_posture,
+                VELOCITY_BRAKE,
+            ),
         };
         // `self.q` holds this tick's state in model order (the controller loads it first);
         // the lengths match and the settings are range-checked, so this cannot fail
@@ -346,7 +362,7 @@ impl Robot {
         let w: Vector6<f64> = gains.w_a;
         reference.w_a = w.into();
         self.add_payload(st.gripper_state);
-        self.brake_velocity(st);
+        self.brake_velocity(st, brake);
         let (a, b) = pbd_dualarm::arms_from_absolute_relative(&target.pose);
         reference.ref_left = a.p.into();
         reference.ref_right = b.p.into();
@@ -416,7 +432,7 @@ mod tests {
         st.qdot[6] = -1.5 * limit(6);
         st.qdot[3] = 0.8 * limit(3);
         robot.tau = [0.0; MAX_JOINTS];
-        robot.brake_velocity(&st);
+        robot.brake_velocity(&st, VELOCITY_BRAKE);
         let h = robot.data.mass_matrix[(perm[6], perm[6])];
         let want = 0.3 * h / dt * (1.5 - 0.85) * limit(6);
         assert!(
@@ -430,10 +446,16 @@ mod tests {
             .enumerate()
             .all(|(i, t)| i == 6 || *t == 0.0));
         assert_eq!(robot.velocity_braked, 1);
+        // play's share: three times the torque
+        robot.tau = [0.0; MAX_JOINTS];
+        robot.brake_velocity(&st, PLAY_VELOCITY_BRAKE);
+        assert!((robot.tau[6] - 3.0 * want).abs() < 1e-9 * want);
+        assert_eq!(robot.velocity_braked, 2);
+        robot.velocity_braked = 1;
         // below every guard: nothing, and the count stays
         st.qdot[6] = 0.84 * limit(6);
         robot.tau = [0.0; MAX_JOINTS];
-        robot.brake_velocity(&st);
+        robot.brake_velocity(&st, VELOCITY_BRAKE);
         assert_eq!(robot.tau, [0.0; MAX_JOINTS]);
         assert_eq!(robot.velocity_braked, 1);
 
@@ -445,7 +467,7 @@ mod tests {
         st.q[2] = lower + 0.05;
         st.qdot[2] = -1.0;
         robot.tau = [0.0; MAX_JOINTS];
-        robot.brake_velocity(&st);
+        robot.brake_velocity(&st, VELOCITY_BRAKE);
         let want = 0.3 * h2 / dt * (1.0 - 0.05 / 0.1);
         assert!(
             (robot.tau[2] - want).abs() < 1e-6 * want,
@@ -455,16 +477,16 @@ mod tests {
         assert_eq!(robot.velocity_braked, 2);
         st.qdot[2] = 1.0;
         robot.tau = [0.0; MAX_JOINTS];
-        robot.brake_velocity(&st);
+        robot.brake_velocity(&st, VELOCITY_BRAKE);
         assert_eq!(robot.tau, [0.0; MAX_JOINTS]);
         // past the limit, towards it: stopped (guard 0); off with limit_brake_s = 0
         st.q[2] = lower - 0.01;
         st.qdot[2] = -0.1;
-        robot.brake_velocity(&st);
+        robot.brake_velocity(&st, VELOCITY_BRAKE);
         assert!((robot.tau[2] - 0.3 * h2 / dt * 0.1).abs() < 1e-6 * h2 / dt);
         robot.limit_brake_s = 0.0;
         robot.tau = [0.0; MAX_JOINTS];
-        robot.brake_velocity(&st);
+        robot.brake_velocity(&st, VELOCITY_BRAKE);
         assert_eq!(robot.tau, [0.0; MAX_JOINTS]);
     }
 }

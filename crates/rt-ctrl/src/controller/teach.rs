@@ -4,7 +4,7 @@
 
 use pbd_dualarm::ControlGains;
 
-use super::robot::{DampingSchedule, OwnLaw, Robot};
+use super::robot::{DampingSchedule, OwnLaw, Robot, VELOCITY_BRAKE};
 use super::{Events, Player};
 use crate::logger::{EventKind, ReferenceSample};
 use crate::teach::{Teach, WorkerReport};
@@ -66,6 +66,7 @@ impl Player for TeachPlayer {
             gains: &mut self.gains,
             damping: &mut self.damping,
             k_posture,
+            velocity_brake: VELOCITY_BRAKE,
         };
         if !robot.impedance(st, &target, Some(law), None, reference) {
             return false;
