@@ -736,8 +736,11 @@ pub struct PlayConfig {
     pub nu_scale: f64,
     /// Play at the learned `nu(x)` (eq. 16); `false`: the demonstration's speed, `nu = 1`.
     pub learned_speed: bool,
-    /// Bounds of the learned `nu(x)` as played, 0.05..=nu_max..=4 (a fit that dips towards 0
-    /// would stall the phase).
+    /// Bounds of the learned `nu(x)` as played, 0.05..=nu_max..=4. The default floor 1 plays
+    /// no stretch slower than it was demonstrated: the dips of a learned `nu(x)` below 1 are
+    /// where the speed pass met a contact's resistance, and the contacts are slowed by
+    /// `contact_nu` instead (docs/playback.md, "Play's speed defaults"); a fit that dips
+    /// towards 0 would stall the phase.
     pub nu_min: f64,
     pub nu_max: f64,
     /// Adapt the positional stiffness along the phase from the learned environment stiffness,
@@ -795,19 +798,19 @@ impl Default for PlayConfig {
             settle_s: 0.5,
             nu_scale: 1.0,
             learned_speed: true,
-            nu_min: 0.2,
+            nu_min: 1.0,
             nu_max: 3.0,
             adapt_stiffness: true,
             kappa: 1000.0,
             floor: 100.0,
             stiffness_filter_s: 0.1,
             stiffness_lead_s: [0.0, 0.1],
-            contact_nu: [1.0, 0.8],
+            contact_nu: [1.0, 1.0],
             contact_s: 0.8,
             k_rot: 60.0,
             w_a_schedule: true,
             force_gain: [0.0; 12],
-            velocity_fraction: 0.7,
+            velocity_fraction: 1.0,
             k_posture: 6.0,
         }
     }
