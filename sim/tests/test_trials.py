@@ -62,9 +62,11 @@ def test_parallel_trials_are_scored_and_the_learned_speed_shortens_them(lfo_skil
     # each trial ran its own scene (the controller is not told)
     assert a3.scene["seed"] == 3 and a4.scene["seed"] == 4 and a3.scene != a4.scene
     assert a3.scene == fast3.scene
-    # the phase runs open loop: at nu = 1 the release comes at its nominal time (a little later:
-    # the joint velocity limits slow one stretch of the posture path, the same on every scene);
-    # at nu = 2 in not much more than half of it (the limits slow the fast parts more)
+    # the phase runs open loop (it waits only for a hand that lags its reference by more than
+    # [play] wait_lag_m[0], 5 cm; these do not): at nu = 1 the release comes at its nominal
+    # time (a little later: the joint velocity limits slow one stretch of the posture path, the
+    # same on every scene); at nu = 2 in not much more than half of it (the limits slow the
+    # fast parts more)
     release_t = next(g["t"] for g in sk["gripper"] if g["action"] == "open")
     assert release_t <= a3.execution_s <= 1.1 * release_t
     assert a4.execution_s == pytest.approx(a3.execution_s, abs=1e-6)

@@ -736,11 +736,12 @@ pub struct PlayConfig {
     pub nu_scale: f64,
     /// Play at the learned `nu(x)` (eq. 16); `false`: the demonstration's speed, `nu = 1`.
     pub learned_speed: bool,
-    /// Bounds of the learned `nu(x)` as played, 0.05..=nu_max..=4. The default floor 1 plays
-    /// no stretch slower than it was demonstrated: the dips of a learned `nu(x)` below 1 are
-    /// where the speed pass met a contact's resistance, and the contacts are slowed by
-    /// `contact_nu` instead (docs/playback.md, "Play's speed defaults"); a fit that dips
-    /// towards 0 would stall the phase.
+    /// Bounds of the learned `nu(x)` as played, 0.05..=nu_max..=4. The default floor 1.5 plays
+    /// no stretch slower than 1.5 times its demonstrated pace, the slowest the simulated
+    /// teacher's speed pass asks for: the dips of a learned `nu(x)` below it are where the
+    /// pass met a contact's resistance or the teacher braked, and the contacts are slowed by
+    /// `contact_nu` instead (docs/playback.md, "Play's speed defaults"). A teacher who wants a
+    /// stretch slower sets it lower; a fit that dips towards 0 would stall the phase.
     pub nu_min: f64,
     pub nu_max: f64,
     /// Adapt the positional stiffness along the phase from the learned environment stiffness,
@@ -768,6 +769,13 @@ pub struct PlayConfig {
     /// How long after a learned contact's onset the speed stays at most `contact_nu` [s of
     /// the skill's nominal time], 0..=5 (0: no such cap).
     pub contact_s: f64,
+    /// The phase waits for a robot that lags its reference (the larger hand's position error,
+    /// phase stopping): above the lag `wait_lag_m[0]` [m] (0.001..=1) it slows, down to
+    /// [`WAIT_SHARE_MIN`] of its speed at `wait_lag_m[1]` (above the first, ..=2) and beyond,
+    /// linear between. So the phase-indexed stiffness, contact speed and gripper events act
+    /// where the robot is, not where it should be (docs/playback.md, waiting for the robot);
+    /// `[1.0, 2.0]` turns it off in practice.
+    pub wait_lag_m: [f64; 2],
     /// Rotational stiffness of the absolute and relative task [N m/rad], 0.1..=1e4 (not
     /// adapted: the estimator of eq. 25 is positional).
     pub k_rot: f64,
@@ -798,15 +806,16 @@ impl Default for PlayConfig {
             settle_s: 0.5,
             nu_scale: 1.0,
             learned_speed: true,
-            nu_min: 1.0,
+            nu_min: 1.5,
             nu_max: 3.0,
             adapt_stiffness: true,
             kappa: 1000.0,
             floor: 100.0,
             stiffness_filter_s: 0.1,
             stiffness_lead_s: [0.0, 0.1],
-            contact_nu: [1.0, 1.0],
+            contact_nu: [1.0, 1.2],
             contact_s: 0.8,
+            wait_lag_m: [0.05, 0.12],
             k_rot: 60.0,
             w_a_schedule: true,
             force_gain: [0.0; 12],
@@ -818,6 +827,11 @@ impl Default for PlayConfig {
 
 /// Bound of `[play] nu_scale` and of `ctl nu-scale`.
 pub const NU_SCALE_MAX: f64 = 4.0;
+
+/// The share of its speed a phase that waits for a lagging robot keeps at the lag
+/// `[play] wait_lag_m[1]` and beyond: it never stops, so a robot held back by a contact still
+/// ends the skill.
+pub const WAIT_SHARE_MIN: f64 = 0.1;
 
 impl PlayConfig {
     fn validate(&self) -> Result<(), ConfigError> {
@@ -844,6 +858,13 @@ impl PlayConfig {
                 ("contact_nu[0]", self.contact_nu[0], 0.05, NU_SCALE_MAX),
                 ("contact_nu[1]", self.contact_nu[1], 0.05, NU_SCALE_MAX),
                 ("contact_s", self.contact_s, 0.0, 5.0),
+                ("wait_lag_m[0]", self.wait_lag_m[0], 1e-3, 1.0),
+                (
+                    "wait_lag_m[1]",
+                    self.wait_lag_m[1],
+                    self.wait_lag_m[0] + 1e-3,
+                    2.0,
+                ),
                 ("k_rot", self.k_rot, 0.1, 1e4),
                 ("velocity_fraction", self.velocity_fraction, 0.01, 1.0),
                 ("k_posture", self.k_posture, 0.0, 50.0),

@@ -4,9 +4,10 @@
 //! from the learned environment stiffness and the `W_a` schedule, allocation-free. A skill
 //! without refinement data plays with `nu = 1`, `K = kappa`, `W_a = I` and a warning; a skill
 //! for another robot is refused with the joints named. The played speed keeps the posture path
-//! within a share of the joint velocity limits, and slows down around the onset of a sustained
-//! learned contact.
+//! within a share of the joint velocity limits, slows down around the onset of a sustained
+//! learned contact, and waits for a robot that lags its reference.
 
+use nalgebra::Vector3;
 use pbd_dmp::{DmpSettings, PhaseSignal};
 use pbd_dualarm::{Data, Model};
 use pbd_learn::Skill;
@@ -67,6 +68,18 @@ fn run(
     model: &Model,
     q0: &[f64; MAX_JOINTS],
     ticks: usize,
+    every: impl FnMut(usize, &mut Controller, &mut Events),
+) -> Run {
+    run_pushed(ctrl, model, q0, ticks, [Vector3::zeros(); 2], every)
+}
+
+/// [`run`] with the constant forces `push` [N, world frame] on the two hands.
+fn run_pushed(
+    ctrl: &mut Controller,
+    model: &Model,
+    q0: &[f64; MAX_JOINTS],
+    ticks: usize,
+    push: [Vector3<f64>; 2],
     mut every: impl FnMut(usize, &mut Controller, &mut Events),
 ) -> Run {
     let perm: Vec<usize> = WIRE_JOINTS
@@ -99,7 +112,7 @@ fn run(
         evs.extend(events.iter().map(|(kind, v)| (k, kind, v)));
         events.clear();
         refs.push(reference);
-        plant.step(&cmd, &[nalgebra::Vector3::zeros(); 2]);
+        plant.step(&cmd, &push);
     }
     Run {
         refs,
@@ -135,7 +148,7 @@ fn moves_to_the_start_then_plays_with_learned_speed_stiffness_and_w_a() {
     // default 0.6 caps it; `the_played_speed_keeps_the_posture_path_within_the_velocity_limits`
     // tests the limit)
     let text = format!(
-        "mode = \"play\"\n[play]\nskill = {path:?}\nmove_speed = 0.5\nmove_min_s = 0.2\nsettle_s = 0.1\nnu_scale = 0.75\nvelocity_fraction = 0.8\n"
+        "mode = \"play\"\n[play]\nskill = {path:?}\nmove_speed = 0.5\nmove_min_s = 0.2\nsettle_s = 0.1\nnu_scale = 0.75\nnu_min = 1.0\nvelocity_fraction = 0.8\n"
     );
     let cfg = Config::from_toml(&text, "test").unwrap();
     let mut ctrl = Controller::new(&cfg).unwrap();
@@ -476,7 +489,7 @@ fn the_played_speed_keeps_the_posture_path_within_the_velocity_limits() {
         limited += usize::from(nu < 3.0 - 1e-9);
     }
     assert!(limited > 100, "the limit never acted ({limited} ticks)");
-    // no step in the speed: the limit changes by at most SPEED_LIMIT_SLEW per nominal second
+    // no step in the speed: the limit changes by at most JOINT_SPEED_SLEW per nominal second
     let jump = played
         .windows(2)
         .map(|w| (w[1].1 - w[0].1).abs())
@@ -522,7 +535,7 @@ fn the_speed_is_capped_around_the_onset_of_a_tasks_first_sustained_learned_conta
     // velocity_fraction 0.8: nu = 1 needs the posture path below the velocity limit
     let played = |contact_s: f64| {
         let text = format!(
-            "mode = \"play\"\n[play]\nskill = {path:?}\nmove_min_s = 0.2\nsettle_s = 0.0\nvelocity_fraction = 0.8\nstiffness_lead_s = [0.0, {lead}]\ncontact_nu = [4.0, {cap}]\ncontact_s = {contact_s}\n"
+            "mode = \"play\"\n[play]\nskill = {path:?}\nmove_min_s = 0.2\nsettle_s = 0.0\nnu_min = 1.0\nvelocity_fraction = 0.8\nstiffness_lead_s = [0.0, {lead}]\ncontact_nu = [4.0, {cap}]\ncontact_s = {contact_s}\n"
         );
         let mut ctrl = Controller::new(&Config::from_toml(&text, "test").unwrap()).unwrap();
         let run = run(
@@ -544,14 +557,14 @@ fn the_speed_is_capped_around_the_onset_of_a_tasks_first_sustained_learned_conta
     assert!(free.iter().all(|(_, nu)| (nu - 1.0).abs() < 1e-9));
     // the onset is found at a posture sample (up to their largest spacing in nominal time)
     // of the fitted step (sharp to 0.1 s); the limit reaches the cap from 1 within
-    // (1 - cap) / SPEED_LIMIT_SLEW (2 per nominal second) before the window and leaves it as
-    // slowly after
+    // (1 - cap) / CONTACT_SPEED_FALL (4 per nominal second) before the window and leaves it
+    // within (1 - cap) / CONTACT_SPEED_RISE (2 per nominal second) after it
     let phases = &skill.initial_configuration.posture_phases;
     let gap = phases
         .windows(2)
         .map(|w| time(w[1]) - time(w[0]))
         .fold(0.0f64, f64::max);
-    let (margin, ramp) = (gap + 0.1, (1.0 - cap) / 2.0);
+    let (margin, fall, rise) = (gap + 0.1, (1.0 - cap) / 4.0, (1.0 - cap) / 2.0);
     let onset = time(0.85);
     let (from, to) = (onset - lead, onset + after);
     let mut inside = 0;
@@ -562,7 +575,7 @@ fn the_speed_is_capped_around_the_onset_of_a_tasks_first_sustained_learned_conta
                 "nu {nu} at {t:.3} s, inside the window {from:.3}..{to:.3}"
             );
             inside += 1;
-        } else if t < from - margin - ramp || t > to + margin + ramp {
+        } else if t < from - margin - fall || t > to + margin + rise {
             assert!(
                 (nu - 1.0).abs() < 1e-9,
                 "nu {nu} at {t:.3} s, outside the window"
@@ -574,6 +587,18 @@ fn the_speed_is_capped_around_the_onset_of_a_tasks_first_sustained_learned_conta
         "the run ends before the second contact's window would end"
     );
     assert!(inside > 300, "{inside} ticks inside the window");
+    // it falls towards the cap faster than it rises after it: per nominal second at most
+    // CONTACT_SPEED_FALL (4) and CONTACT_SPEED_RISE (2; 5 % for the limit's interpolation
+    // being linear in phase, not in time)
+    let slopes: Vec<f64> = capped
+        .windows(2)
+        .filter(|w| w[1].0 > w[0].0)
+        .map(|w| (w[1].1 - w[0].1) / (w[1].0 - w[0].0))
+        .collect();
+    let fall = -slopes.iter().copied().fold(0.0f64, f64::min);
+    let rise = slopes.iter().copied().fold(0.0f64, f64::max);
+    assert!(fall > 2.5 && fall < 4.0 * 1.05, "fell at {fall} per second");
+    assert!(rise > 1.0 && rise < 2.0 * 1.05, "rose at {rise} per second");
     // no step in the speed
     let jump = capped
         .windows(2)
@@ -589,4 +614,68 @@ fn the_speed_is_capped_around_the_onset_of_a_tasks_first_sustained_learned_conta
         .unwrap_err()
         .to_string();
     assert!(e.contains("play.contact_s"), "{e}");
+}
+
+#[test]
+fn the_phase_waits_for_a_robot_that_lags_its_reference() {
+    let model = model();
+    let mut skill = lfo_skill(&model);
+    let settings = *skill.dmp.settings();
+    // nu(x) = 0.5, below the posture path's speed limit everywhere
+    skill.refinement.nu = Some(PhaseSignal::constant(&settings, &[0.5]).unwrap());
+    let path = write(&skill, "wait.json");
+    let (free, stop) = (0.001, 0.05);
+    // a push of 15 N on the left hand holds it off its reference
+    let push = [Vector3::new(0.0, 0.0, 15.0), Vector3::zeros()];
+    let played = |wait: [f64; 2]| {
+        let text = format!(
+            "mode = \"play\"\n[play]\nskill = {path:?}\nmove_min_s = 0.2\nsettle_s = 0.0\nnu_min = 0.05\nwait_lag_m = {wait:?}\n"
+        );
+        let mut ctrl = Controller::new(&Config::from_toml(&text, "test").unwrap()).unwrap();
+        let run = run_pushed(
+            &mut ctrl,
+            &model,
+            &start_q(&skill),
+            (2.0 / DT) as usize,
+            push,
+            |_, _, _| {},
+        );
+        assert_eq!(run.allocs, 0);
+        run.refs
+    };
+    let (waited, free_run) = (played([free, stop]), played([1.0, 2.0]));
+    // the oracle: each tick's nu is nu(x) times the share of the last tick's lag (the larger
+    // hand's position error), 1 below `free`, WAIT_SHARE_MIN (0.1) at `stop` and beyond
+    let share = |lag: f64| ((stop - lag) / (stop - free)).clamp(0.1, 1.0);
+    let mut slowed = 0;
+    for w in waited.windows(2).filter(|w| w[0].phase < 1.0) {
+        let want = 0.5 * share(w[0].tracking_error);
+        assert!(
+            (w[1].nu - want).abs() < 1e-12,
+            "nu {} at lag {} (want {want})",
+            w[1].nu,
+            w[0].tracking_error
+        );
+        slowed += usize::from(w[1].nu < 0.5 - 1e-3);
+    }
+    assert!(
+        slowed > 1000,
+        "the lag slowed the phase on {slowed} ticks only"
+    );
+    // without the wait the phase runs on at nu(x)
+    assert!(free_run
+        .iter()
+        .filter(|r| r.phase < 1.0)
+        .all(|r| (r.nu - 0.5).abs() < 1e-12));
+    let (a, b) = (waited.last().unwrap(), free_run.last().unwrap());
+    assert!(a.phase > b.phase + 1e-3, "phase {} vs {}", a.phase, b.phase);
+    // bounds are typed configuration errors
+    let e = Config::from_toml("[play]\nwait_lag_m = [0.05, 0.05]\n", "t")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("play.wait_lag_m[1]"), "{e}");
+    let e = Config::from_toml("[play]\nwait_lag_m = [0.0, 0.05]\n", "t")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("play.wait_lag_m[0]"), "{e}");
 }

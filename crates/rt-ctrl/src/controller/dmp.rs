@@ -33,9 +33,15 @@ pub struct PosturePath {
     pub speed_limit: Vec<f64>,
 }
 
-/// How fast the speed limit of a posture path may change along it [1/s of nominal time]: a
-/// slower stretch ahead lowers the limit this gradually before it, so `nu` never steps.
-pub const SPEED_LIMIT_SLEW: f64 = 2.0;
+/// How fast the speed limit of a posture path may change along it [1/s of nominal time], so
+/// that `nu` never steps: where the joints' velocity limits bind, either way.
+pub const JOINT_SPEED_SLEW: f64 = 4.0;
+/// How fast the speed limit falls before a contact's speed cap [1/s of nominal time].
+pub const CONTACT_SPEED_FALL: f64 = 4.0;
+/// How fast the speed limit rises after a contact's speed cap [1/s of nominal time]: slower
+/// than it falls, since the latch comes at the end of the relative insertion's window (at 4
+/// the median relative peak rose from 8.4 to 11.2 N; docs/playback.md, the speed limit).
+pub const CONTACT_SPEED_RISE: f64 = 2.0;
 
 /// The nominal time [s] at which a DMP of duration `tau` and phase rate `alpha_x` reaches
 /// phase `x` (eq. 10: `tau / alpha_x ln(1 / x)`).
@@ -86,9 +92,10 @@ impl PosturePath {
     /// velocity limits `v_max` (wire order). Between two samples the path moves joint `j` by
     /// `dq_j` in the nominal time `dt`; played at `nu` that is the speed `nu |dq_j| / dt`, so
     /// the stretch allows `nu <= fraction min_j v_j dt / |dq_j|`. A sample takes the lower
-    /// limit of its two stretches and of its entry of `caps` (one per sample, or empty: none),
-    /// then the limits are lowered so that they change by at most [`SPEED_LIMIT_SLEW`] per
-    /// nominal second.
+    /// limit of its two stretches and of its entry of `caps` (one per sample, or empty: none).
+    /// Each of the two limits is lowered so that it changes by at most its slew per nominal
+    /// second: [`JOINT_SPEED_SLEW`] for the stretches', [`CONTACT_SPEED_FALL`] before a cap
+    /// and [`CONTACT_SPEED_RISE`] after it for the caps'.
     pub(super) fn limit_speed(
         &mut self,
         tau: f64,
@@ -118,24 +125,37 @@ impl PosturePath {
                     .fold(f64::INFINITY, f64::min)
             })
             .collect();
-        let mut limit: Vec<f64> = (0..n)
+        let joint: Vec<f64> = (0..n)
             .map(|k| {
                 let before = if k > 0 { stretch[k - 1] } else { f64::INFINITY };
-                let cap = caps.get(k).copied().unwrap_or(f64::INFINITY);
-                before
-                    .min(stretch.get(k).copied().unwrap_or(f64::INFINITY))
-                    .min(cap)
+                before.min(stretch.get(k).copied().unwrap_or(f64::INFINITY))
             })
             .collect();
-        for k in 0..n - 1 {
-            let step = SPEED_LIMIT_SLEW * (time(self.phases[k + 1]) - time(self.phases[k]));
-            limit[k + 1] = limit[k + 1].min(limit[k] + step);
+        let cap: Vec<f64> = (0..n)
+            .map(|k| caps.get(k).copied().unwrap_or(f64::INFINITY))
+            .collect();
+        let joint = self.slewed(joint, JOINT_SPEED_SLEW, JOINT_SPEED_SLEW, &time);
+        let cap = self.slewed(cap, CONTACT_SPEED_RISE, CONTACT_SPEED_FALL, &time);
+        self.speed_limit = joint.iter().zip(&cap).map(|(j, c)| j.min(*c)).collect();
+    }
+
+    /// `limit` (one per sample) lowered so that along the path it rises by at most `rise` and
+    /// falls by at most `fall` per second of nominal time.
+    fn slewed(
+        &self,
+        mut limit: Vec<f64>,
+        rise: f64,
+        fall: f64,
+        time: &dyn Fn(f64) -> f64,
+    ) -> Vec<f64> {
+        let dt = |k: usize| time(self.phases[k + 1]) - time(self.phases[k]);
+        for k in 0..limit.len() - 1 {
+            limit[k + 1] = limit[k + 1].min(limit[k] + rise * dt(k));
         }
-        for k in (0..n - 1).rev() {
-            let step = SPEED_LIMIT_SLEW * (time(self.phases[k + 1]) - time(self.phases[k]));
-            limit[k] = limit[k].min(limit[k + 1] + step);
+        for k in (0..limit.len() - 1).rev() {
+            limit[k] = limit[k].min(limit[k + 1] + fall * dt(k));
         }
-        self.speed_limit = limit;
+        limit
     }
 }
 

@@ -11,7 +11,9 @@
 //! - the speed never above what keeps the posture path within `velocity_fraction` of the
 //!   joint velocity limits ([`PosturePath::limit_speed`]), whatever `nu(x)` and `nu_scale` ask,
 //!   and at most a task's `contact_nu` around the onsets of the contacts its learned `Sigma(x)`
-//!   shows ([`contact_speed_caps`]): a contact's impact grows with the speed it is met at.
+//!   shows ([`contact_speed_caps`]): a contact's impact grows with the speed it is met at;
+//! - the phase waiting for a robot that lags its reference (`wait_lag_m`), so that the
+//!   phase-indexed stiffness, contact speed and gripper events act where the robot is.
 //!
 //! At the end of the phase it holds the skill's final pose. A skill without refinement data
 //! plays at `nu = 1` with `K = kappa` and `W_a = I` (a warning at load).
@@ -28,7 +30,7 @@ use super::dmp::{
 use super::robot::{DampingSchedule, OwnLaw, Robot, PLAY_VELOCITY_BRAKE};
 use super::simple::Joint;
 use super::{Events, Player};
-use crate::config::{PlayConfig, NU_SCALE_MAX};
+use crate::config::{PlayConfig, NU_SCALE_MAX, WAIT_SHARE_MIN};
 use crate::logger::{EventKind, ReferenceSample};
 use crate::wire::{PlantState, MAX_JOINTS};
 
@@ -258,6 +260,8 @@ pub struct Play {
     /// The stiffness filter starts at eq. 34's value.
     first_k: bool,
     nu: f64,
+    /// The larger hand's position error of the last tick [m] (what the phase waits for).
+    lag: f64,
     /// Evaluation buffers of the phase signals (no allocation on the tick).
     scratch: Vec<f64>,
     sigma: [f64; 6],
@@ -325,6 +329,7 @@ impl Play {
             k_designed: [0.0; 6],
             first_k: true,
             nu: 0.0,
+            lag: 0.0,
             scratch: vec![0.0; n_basis],
             sigma: [0.0; 6],
             lead_step,
@@ -382,6 +387,10 @@ impl Play {
                 1.0
             } * self.status.nu_scale;
         self.nu = self.nu.min(self.skill.posture.speed_limit_at(x));
+        // the phase waits for a robot that lags its reference (phase stopping)
+        let [free, stop] = cfg.wait_lag_m;
+        let lag = if self.lag.is_finite() { self.lag } else { stop };
+        self.nu *= ((stop - lag) / (stop - free)).clamp(WAIT_SHARE_MIN, 1.0);
         if cfg.adapt_stiffness
             && Self::eval(&self.skill.stiffness, x, &mut self.scratch, &mut v[..6])
         {
@@ -494,6 +503,7 @@ impl Player for Play {
     /// hold or a mode switch) moves again if the skill had not started, else continues from
     /// the current phase.
     fn enter(&mut self, robot: &mut Robot, st: &PlantState) {
+        self.lag = 0.0;
         match self.status.stage {
             Stage::Move | Stage::Settle => {
                 let span = (0..robot.n)
@@ -566,7 +576,9 @@ impl Player for Play {
                 self.status.nu = self.nu;
                 reference.phase = self.state.phase();
                 reference.nu = self.nu;
-                self.cartesian(robot, st, reference)
+                let ok = self.cartesian(robot, st, reference);
+                self.lag = reference.tracking_error;
+                ok
             }
         }
     }
