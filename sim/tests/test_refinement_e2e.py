@@ -43,7 +43,7 @@ def test_refined_skill_assembles(pbd_ctrl, prefix, tmp_path):
     # the speed pass counts its direction changes too (its zeta = 0 blends nothing)
     assert sk["refinement"]["cycles"] >= r["cycles"] and sk["initial_configuration"]["posture"]
     # time to the release at the learned speed (eq. 10 with nu(x): dx/dt = -alpha_x x nu / tau,
-    # nu clamped to [0.2, 3]: the learned signal itself, without play mode's floor of 1) against
+    # nu clamped to [0.2, 3]: the learned signal itself, without play mode's floor nu_min) against
     # the demonstration's own time there
     nu = dmp.PhaseSignal.from_json(json.dumps(sk["refinement"]["nu"]))
     tau, alpha_x = sk["dmp"]["tau"], sk["dmp"]["settings"]["alpha_x"]

@@ -564,7 +564,7 @@ fn the_speed_is_capped_around_the_onset_of_a_tasks_first_sustained_learned_conta
         .windows(2)
         .map(|w| time(w[1]) - time(w[0]))
         .fold(0.0f64, f64::max);
-    let (margin, fall, rise) = (gap + 0.1, (1.0 - cap) / 4.0, (1.0 - cap) / 2.0);
+    let (margin, fall_s, rise_s) = (gap + 0.1, (1.0 - cap) / 4.0, (1.0 - cap) / 2.0);
     let onset = time(0.85);
     let (from, to) = (onset - lead, onset + after);
     let mut inside = 0;
@@ -575,7 +575,7 @@ fn the_speed_is_capped_around_the_onset_of_a_tasks_first_sustained_learned_conta
                 "nu {nu} at {t:.3} s, inside the window {from:.3}..{to:.3}"
             );
             inside += 1;
-        } else if t < from - margin - fall || t > to + margin + rise {
+        } else if t < from - margin - fall_s || t > to + margin + rise_s {
             assert!(
                 (nu - 1.0).abs() < 1e-9,
                 "nu {nu} at {t:.3} s, outside the window"
